@@ -143,6 +143,7 @@ def write_run(run, path) -> dict:
     scenario, events = scenario_of(run)
     settings = engine_settings(run, scenario)
     engine = Engine(model, settings, seed=run.noise_seed)
+    engine.output_thread = False    # the fleet's workers already share the cores, one run each (same samples)
     names = [c.name for c in engine.channels]
     units = [c.unit for c in engine.channels]
     cols = [0] + ([names.index(c) for c in run.channels] if run.channels is not None else list(range(1, len(names))))
