@@ -350,6 +350,36 @@ def test_kernel_agrees_with_the_numpy_reference(kind, direction):
     assert np.abs(got - want).max() < 1e-6 * np.abs(want).max()
 
 
+def oscillation(fs=FS, duration_s=2.0, amplitude_rad=40.0, f_hz=1.3):
+    """The shaft swinging back and forth through several reversals: wrapped angle and speed."""
+    t = np.arange(int(round(fs * duration_s))) / fs
+    w = TWO_PI * f_hz
+    return np.mod(0.7 + amplitude_rad * np.sin(w * t), TWO_PI), amplitude_rad * w * np.cos(w * t)
+
+
+@pytest.mark.parametrize("kind", ["outer", "inner", "ball", "cage"])
+def test_through_reversals_impacts_stay_where_an_element_meets_the_defect_and_kernel_equals_reference(kind):
+    """At a reversal the next impact is the one just passed: with no slip every outer-race impact falls where an
+    element is over the defect, Z (c - beta_d) / 2 pi an integer (c the cage angle), before and after each
+    reversal; the kernel, cut into blocks, agrees with the numpy reference through them."""
+    angle, speed = oscillation()
+    defect = BearingDefect("b", kind, 1.0, 25.0, slip_std=0.0 if kind == "outer" else DEFAULT_SLIP_STD)
+    src = BearingDefectSource(defect, GEOM, FS, 5, record_events=True)
+    src.set_load(LOAD_N, LOAD_DIR)
+    got = np.vstack([src.step(angle[a:b], speed[a:b]) for a, b in ((0, 7001), (7001, 7002), (7002, angle.size))])
+    want, ev = reference_force(defect, GEOM, FS, 5, angle, speed, LOAD_N, LOAD_DIR)
+    mine = src.event_table()
+    assert len(mine) == len(ev) > 20
+    assert np.abs(mine[:, E_TIME] - ev[:, E_TIME]).max() < 1e-6
+    assert np.abs(got - want).max() < 1e-6 * np.abs(want).max()
+    if kind == "outer":
+        rates = defect_frequencies(GEOM)
+        unwrapped = np.unwrap(angle)
+        phi = np.interp(mine[:, E_TIME], np.arange(angle.size), unwrapped)
+        x = GEOM.n_elements * (rates.ftf * phi - mine[:, E_DIR]) / TWO_PI
+        assert np.abs(x - np.round(x)).max() < 1e-6, np.abs(x - np.round(x)).max()
+
+
 @pytest.mark.parametrize("direction", [1, -1])
 def test_inner_race_impacts_point_at_the_defect_turning_with_the_shaft(direction):
     angle, speed = ramp(duration_s=1.0)

@@ -93,8 +93,8 @@ TWO_PI = 2.0 * math.pi
 (P_KIND, P_RATE, P_FTF, P_ANGLE, P_H_OUT, P_H_IN, P_TRANSIT, P_KN, P_EXP, P_SLIP, P_FS, P_MIN_W,
  P_MAX_T, P_EXIT) = range(14)
 # carried state of the kernel
-S_ANGLE, S_SPEED, S_REMAINING, S_CAGE, S_COUNT, S_USED, S_EVENTS, S_SHORT = range(8)
-N_STATE = 8
+S_ANGLE, S_SPEED, S_REMAINING, S_CAGE, S_COUNT, S_USED, S_EVENTS, S_SHORT, S_DIR = range(9)
+N_STATE = 9
 # event record columns: impact time (samples from the block start), dQ (N), direction (rad), Q (N), T (s)
 E_TIME, E_DQ, E_DIR, E_Q, E_T = range(5)
 
@@ -267,6 +267,7 @@ def defect_scan(angle, speed, p, q_max, eps, load_dir, defect_dir, jitter, state
     used = int(state[S_USED])
     nev = int(state[S_EVENTS])
     short = int(state[S_SHORT])
+    sdir = state[S_DIR]
     nj = jitter.shape[0]
     two_pi = 2.0 * math.pi
     for k in range(n):
@@ -274,6 +275,16 @@ def defect_scan(angle, speed, p, q_max, eps, load_dir, defect_dir, jitter, state
         w = speed[k]
         d = a - last
         d -= two_pi * math.floor((d + math.pi) / two_pi)
+        sg = sdir
+        if d > 0.0:
+            sg = 1.0
+        elif d < 0.0:
+            sg = -1.0
+        if sg != sdir:          # a reversal: the next impact is the one just passed, (1 - rem) back
+            rem = 1.0 - rem
+            if rem <= 1e-12:
+                rem = 1e-12
+            sdir = sg
         trav = rate * abs(d)
         pos = rem
         while pos <= trav:
@@ -348,6 +359,7 @@ def defect_scan(angle, speed, p, q_max, eps, load_dir, defect_dir, jitter, state
     state[S_USED] = used
     state[S_EVENTS] = nev
     state[S_SHORT] = short
+    state[S_DIR] = sdir
 
 
 def defect_seed(seed: int, defect: BearingDefect) -> np.random.SeedSequence:
@@ -368,8 +380,12 @@ def _wrapped_steps(angle: np.ndarray, previous: float) -> np.ndarray:
 
 
 def _jitter_bound(model: DefectModel, steps: np.ndarray) -> int:
+    """Slip draws enough for the impacts over these angle steps: the travel over the shortest interval, plus one
+    per reversal (each may bring the impact just passed back)."""
     travel = model.rate_per_rad * float(np.abs(steps).sum())
-    return int(travel / (1.0 - JITTER_CLIP * model.slip_std)) + 2
+    s = np.sign(steps[steps != 0])
+    reversals = int(np.count_nonzero(s[1:] != s[:-1])) + 1
+    return int(travel / (1.0 - JITTER_CLIP * model.slip_std)) + 2 + reversals
 
 
 class BearingDefectSource:
@@ -423,6 +439,7 @@ class BearingDefectSource:
             rem, cage = initial_state(self.model, float(angle[0]), float(speed[0]), self.load_direction_rad,
                                       self.defect_direction_rad)
             st[S_ANGLE], st[S_SPEED], st[S_REMAINING], st[S_CAGE] = angle[0], speed[0], rem, cage
+            st[S_DIR] = 1.0 if speed[0] >= 0 else -1.0      # as initial_state counts the first impact
             self._started = True
         need = _jitter_bound(self.model, _wrapped_steps(angle, st[S_ANGLE]))
         while self._jitter.size < need:
@@ -452,7 +469,8 @@ def reference_force(defect: BearingDefect, geometry: BearingGeometry, sample_rat
                     speed_rad_s, radial_load_n: float, load_direction_rad: float, *,
                     stiffness_constant: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The same model over a whole record with numpy: (force [n, 2] on the shaft, events [m, 5] with E_TIME in
-    samples). Impact phases by cumulative sums and a sorted search instead of the kernel's per-sample bookkeeping."""
+    samples). Impact phases by cumulative sums and a sorted search over each stretch of one rotation direction,
+    instead of the kernel's per-sample bookkeeping."""
     angle = np.asarray(angle_rad, dtype=float)
     speed = np.asarray(speed_rad_s, dtype=float)
     n, fs = angle.size, float(sample_rate_hz)
@@ -461,18 +479,39 @@ def reference_force(defect: BearingDefect, geometry: BearingGeometry, sample_rat
     defect_dir = load_direction_rad + m.angle_rad if defect.kind == "outer" else 0.0
     first, cage0 = initial_state(m, angle[0], speed[0], load_direction_rad, defect_dir)
     steps = _wrapped_steps(angle, angle[0])                      # steps[0] = 0
-    travel = np.cumsum(m.rate_per_rad * np.abs(steps))
     unwrapped = angle[0] + np.cumsum(steps)
     rng = _generator(defect_seed(seed, defect) if not isinstance(seed, np.random.SeedSequence) else seed)
     count = _jitter_bound(m, steps)
     e = np.concatenate([rng.standard_normal(JITTER_CHUNK) for _ in range(-(-count // JITTER_CHUNK))])
-    thresholds = first + np.concatenate(([0.0], np.cumsum(1.0 + m.slip_std * np.clip(e, -JITTER_CLIP, JITTER_CLIP))))
-    thresholds = thresholds[thresholds <= travel[-1]]
-    k = np.searchsorted(travel, thresholds, side="left")
-    f = (thresholds - travel[k - 1]) / (travel[k] - travel[k - 1])
+    intervals = 1.0 + m.slip_std * np.clip(e, -JITTER_CLIP, JITTER_CLIP)
+    # monotone stretches between reversals: the impact phase runs on within one; at a reversal the next impact is
+    # the one just passed, (1 - remaining) back (the kernel's rule)
+    sign = np.sign(steps)
+    sign[0] = 1.0 if speed[0] >= 0 else -1.0
+    for i in range(1, n):
+        if sign[i] == 0.0:
+            sign[i] = sign[i - 1]
+    cuts = np.concatenate(([1], np.flatnonzero(sign[1:] != sign[:-1]) + 1, [n])) if n > 1 else np.array([1, 1])
+    ks, fs_, used, rem = [], [], 0, first
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        if b <= a:
+            continue
+        if a > 1 and sign[a] != sign[a - 1]:
+            rem = max(1.0 - rem, 1e-12)
+        travel = np.concatenate(([0.0], np.cumsum(m.rate_per_rad * np.abs(steps[a:b]))))
+        th = rem + np.concatenate(([0.0], np.cumsum(
+            intervals[used:used + int(travel[-1] / (1.0 - JITTER_CLIP * m.slip_std)) + 4])))
+        hit = th[th <= travel[-1]]
+        j = np.searchsorted(travel, hit, side="left")
+        ks.append(a - 1 + j)
+        fs_.append((hit - travel[j - 1]) / (travel[j] - travel[j - 1]))
+        used += len(hit)
+        rem = th[len(hit)] - travel[-1]
+    k = np.concatenate(ks).astype(np.intp) if ks else np.zeros(0, dtype=np.intp)
+    f = np.concatenate(fs_) if fs_ else np.zeros(0)
     phi = unwrapped[k - 1] + f * steps[k]
     w = np.abs(speed[k - 1] + f * (speed[k] - speed[k - 1]))
-    idx = np.arange(thresholds.size)
+    idx = np.arange(k.size)
     beta = {"outer": np.full(idx.size, defect_dir), "inner": phi + m.angle_rad,
             "ball": cage0 + m.ftf * (phi - angle[0]) + m.angle_rad,
             "cage": np.full(idx.size, float(load_direction_rad))}[defect.kind]
