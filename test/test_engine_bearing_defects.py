@@ -177,3 +177,33 @@ def test_bad_bearing_defects_are_refused_and_the_engine_keeps_its_faults(model, 
         eng.set_faults(faults)
     assert [d.bearing for d in eng.faults.bearing_defects] == ["b2a"]
     assert np.isfinite(eng.step(500).data).all()
+
+
+def test_block_cuts_do_not_change_a_defect_under_a_fluctuating_load_and_a_torque_ramp():
+    """The load zone follows the commanded load at fixed sample indices: with a motor drive's load fluctuation and
+    a torque ramp, any cut into blocks gives the same samples."""
+    from gear_rig.resources import default_config_path
+    motor = assemble(load_config(default_config_path().parent / "motor_rig.yaml"))
+    out = []
+    for cut in ((100, 600, 1300), (100, 137, 463, 1, 1299)):
+        eng = Engine(motor, EngineSettings(sample_rate_hz=FS, initial_speed_rad_s=150.0, initial_torque_n_m=100.0,
+                                           sensors=()), seed=4)
+        eng.set_faults({"bearing_defects": [{"bearing": BEARING, "kind": "outer", "size_mm": 1.0}]})
+        blocks = [eng.step(cut[0]).data.copy()]
+        eng.set_torque_command(160.0, ramp_s=0.02)
+        blocks += [eng.step(n).data.copy() for n in cut[1:]]
+        out.append(np.vstack(blocks))
+    np.testing.assert_allclose(out[1], out[0], rtol=1e-9, atol=1e-12 * np.abs(out[0]).max())
+
+
+def test_adding_a_defect_on_another_bearing_leaves_the_first_ones_impacts():
+    eng = Engine(assemble(load_config(DEFAULT_RIG)), EngineSettings(sample_rate_hz=FS, initial_speed_rad_s=2 * math.pi
+                                                                    * F_SHAFT, initial_torque_n_m=200.0), seed=3)
+    first = {"bearing": BEARING, "kind": "outer", "size_mm": 0.5}
+    eng.set_faults({"bearing_defects": [first]})
+    eng.step(1500)
+    src = eng.bearing_defects.sources[0][1]
+    eng.set_faults({"bearing_defects": [first, {"bearing": "b3b", "kind": "inner", "size_mm": 0.5}]})
+    assert eng.bearing_defects.sources[0][1] is src          # the same source: its state and slip stream go on
+    eng.step(500)
+    assert src.sample_index == 2000

@@ -204,3 +204,48 @@ def test_bad_drive_settings_are_refused_with_their_key():
     with pytest.raises(ConfigError, match="controller.encoder"):
         _engine(_rig(controller=dict(CONTROLLER, encoder="enc"),
                      encoders=[{"name": "enc", "location": "motor", "lines_per_rev": 64}]))
+
+
+def test_held_at_standstill_under_load_the_gearbox_carries_the_load():
+    """Speed command 0 under a 100 N m load: the speed loop holds the train near 0 and the load keeps its
+    direction (it turns only once the speed is clearly the other way), so the meshes carry the static load as
+    with the ideal drive instead of a load flipping sign every sample."""
+    model = _rig()
+    eng = _engine(model, speed=0.0, torque=100.0)
+    blk = eng.step(int(0.5 * FS))
+    w = blk.column("shaft1.speed")
+    assert np.abs(w).max() < 0.1
+    assert np.count_nonzero(np.diff(eng.drive.direction) != 0) == 0
+    ideal = _engine(_rig(kind="ideal"), speed=0.0, torque=100.0).step(int(0.5 * FS))
+    f, f_ideal = blk.column("mesh12.force")[-2000:].mean(), ideal.column("mesh12.force")[-2000:].mean()
+    assert f == pytest.approx(f_ideal, rel=0.02)
+
+
+def test_a_load_on_another_shaft_balances_the_motor_torque():
+    """drive.load.shaft = shaft2: the torque input does no rigid-body work (u_rb . B = 0), and in steady state the
+    motor delivers |r_2| x the load."""
+    from gear_rig.engine.reduction import ReducedModel
+    model = _rig(load=dict(LOAD, shaft="shaft2"))
+    red = ReducedModel(model, 5000.0, [])
+    assert abs(rigid_rotation(model) @ red.B[:, red.layout.slices["torque"].start]) < 1e-12
+    eng = _engine(model, torque=100.0)
+    blk = eng.step(int(0.3 * FS))
+    assert np.mean(blk.column("motor.torque")[-2000:]) == pytest.approx(0.5 * 100.0, rel=0.01)
+
+
+def test_ripple_follows_the_drive_shaft_whatever_its_place_in_the_file():
+    """The rig's shafts listed with the input shaft second: ripple of order 12 is still a line at 12 x the input
+    shaft's speed."""
+    d = yaml.safe_load(DEFAULT_RIG.read_text())
+    d["shafts"] = [d["shafts"][1], d["shafts"][0], d["shafts"][2]]
+    d["drive"].update(kind="motor", motor=dict(MOTOR, ripple=[{"order": 12, "amplitude_n_m": 0.8}]), load=LOAD,
+                      controller=CONTROLLER)
+    model = assemble(parse_config(yaml.safe_dump(d)))
+    eng = _engine(model, mesh_physics="linear")
+    blk = eng.step(int(1.0 * FS))
+    t, tm = blk.column("time"), blk.column("motor.torque")
+    for order, expected in ((12.0, 0.8), (6.0, 0.0)):
+        w = order * 150.0
+        cols = np.column_stack([np.cos(w * t), np.sin(w * t), np.ones_like(t)])
+        amp = np.hypot(*np.linalg.lstsq(cols, tm, rcond=None)[0][:2])
+        assert amp == pytest.approx(expected, abs=0.05), order

@@ -193,3 +193,10 @@ def test_iso_g6_3_unbalance_gives_a_healthy_machines_1x_at_the_bearing_housings(
             assert v_engine == pytest.approx(v_ref, rel=0.03), (b.name, d)
             largest = max(largest, v_engine)
     assert 1.0e-3 <= largest <= 3.0e-3, largest
+
+
+def test_a_resonance_the_sample_rate_cannot_carry_is_refused_naming_the_sensor():
+    bad = SensorSpec("acc_bad", "accelerometer", "b1a", "x", mounted_resonance_hz=25_000.0)
+    with pytest.raises(ConfigError, match="sensor 'acc_bad': its mounted resonance"):
+        SensorChain([bad], 50_000.0, seed=0)
+    SensorChain([dataclasses.replace(bad, bandwidth_hz=10_000.0)], 50_000.0, seed=0)      # with a filter: fine

@@ -555,14 +555,17 @@ class BearingDefectSet:
     its housing point takes the negative."""
 
     def __init__(self, model, defects: tuple[BearingDefect, ...], sample_rate_hz: float, seed: int,
-                 shaft_names, *, record_events: bool = False):
+                 shaft_names, *, record_events: bool = False, previous: BearingDefectSet | None = None):
         validate_bearing_defects(tuple(defects), model)
         by_name = {b.name: b for b in model.config.bearings}
         self.bearings = tuple(b.name for b in model.config.bearings if any(d.bearing == b.name for d in defects))
         self.shaft_index = np.array([list(shaft_names).index(by_name[b].shaft) for b in self.bearings], dtype=int)
+        # a defect that `previous` already has keeps its source (state, slip stream, pulses in flight): changing
+        # the other defects does not change its impacts
+        kept = {src.defect: src for _, src in (previous.sources if previous is not None else ())}
         self.sources = [(self.bearings.index(d.bearing),
-                         BearingDefectSource(d, by_name[d.bearing].rolling_elements, sample_rate_hz, seed,
-                                             record_events=record_events)) for d in defects]
+                         kept.get(d) or BearingDefectSource(d, by_name[d.bearing].rolling_elements, sample_rate_hz,
+                                                            seed, record_events=record_events)) for d in defects]
 
     def set_loads(self, loads: dict) -> None:
         """loads[bearing] = (static radial load in N, direction in which the shaft presses on the bearing, rad)."""

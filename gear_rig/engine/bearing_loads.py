@@ -11,9 +11,10 @@ prescribed; neither load does work on it), the bearing's force on its housing is
 stiffness, L its shaft-minus-housing motion), and its x, y part gives the radial load and the direction in which
 the shaft presses on the bearing (the centre of the load zone).
 
-Assumptions: the mean load of each block (the dynamic mesh and unbalance forces do not move the load zone); a
-horizontal rig (gravity along -y); the mean tooth force of a contact mesh is the linear mesh's (its mean stiffness
-is the linear one's).
+Assumptions: the static load of the commanded load torque, updated every 512 samples (the engine's
+LOAD_ZONE_SAMPLES; the dynamic mesh and unbalance forces, a motor drive's load fluctuation and ripple do not move
+the load zone); a horizontal rig (gravity along -y); the mean tooth force of a contact mesh is the linear mesh's
+(its mean stiffness is the linear one's).
 """
 
 from __future__ import annotations

@@ -9,7 +9,9 @@ speed ratio:
                         controller period of computation delay, zero-order hold, torque limit and anti-windup:
                         gear_rig.engine.controller), ripple over the rotor angle (= the input shaft's rigid angle)
     load torque         T_L,k = command_k + fluctuation_k + harmonics(theta_L,k)  (opposing the rotation)
-    acceleration        alpha_k = (T_m,k - g T_L,k d_k) / J,  d_k = sign of the speed (the load opposes motion)
+    acceleration        alpha_k = (T_m,k - g T_L,k d_k) / J,  d_k the direction the load opposes: the sign of the
+                        speed, turned only once the speed is DIRECTION_BAND_RAD_S the other way (a train held at
+                        standstill under load keeps its load's direction, as a brake's holding torque would)
     speed, angle        w_{k+1} = w_k + alpha_k dt,  phi_{k+1} = phi_k + (w_k + w_{k+1}) dt / 2
 (alpha is constant over a sample, so the angle is exact for it). The elastic structure sees this motion as today's
 prescribed one: the engine's `accel` input alpha_k and `torque` input T_L,k d_k, which put T_m at the motor's DOF
@@ -40,16 +42,19 @@ from gear_rig.engine.kernels import RESEED_SAMPLES, _sincos_small
 from gear_rig.errors import ConfigError
 
 ANCHOR_SAMPLES = 1 << 14
+DIRECTION_BAND_RAD_S = 0.01     # the load's direction turns only once the speed is this far the other way
 # carried state
-S_W, S_DPHI, N_STATE = 0, 1, 2
+S_W, S_DPHI, S_DIR, N_STATE = 0, 1, 2, 3
 
 
 @njit(refcount=False)
-def drive_run(k0, dt, inv_j, g, dir0, anchor, ratios, phi0, rates, theta0, periods, cp, cs, cmd, load_cmd, fluct,
-              rip_o, rip_a, rip_p, lh_o, lh_a, lh_p, load_shaft, st, trig, out_w, out_acc, out_tm, out_tl, out_phi,
-              out_theta, out_cos, out_sin):
+def drive_run(k0, dt, inv_j, g, band, anchor, ratios, phi0, rates, theta0, periods, cp, cs, cmd, load_cmd, fluct,
+              rip_o, rip_a, rip_p, lh_o, lh_a, lh_p, input_shaft, load_shaft, st, trig, out_w, out_acc, out_tm, out_tl,
+              out_dir, out_phi, out_theta, out_cos, out_sin):
     """n = len(cmd) samples from index k0 (module docstring); phi0 [shafts], theta0 [phases] are the anchor's
-    wrapped angles and phases, updated in place at anchors; st = (w, input angle since the anchor); trig[shaft] =
+    wrapped angles and phases, updated in place at anchors; st = (w, input angle since the anchor, the direction d
+    the load opposes: it turns only when the speed is more than `band` the other way, so a train held at standstill
+    under load does not see the load flip sign every sample); trig[shaft] =
     (angle, cos, sin) of the last sample: cos / sin follow a rotation recurrence on the angle increments, exact at
     multiples of RESEED_SAMPLES (as gear_rig.engine.kernels.kinematics)."""
     n = cmd.shape[0]
@@ -58,6 +63,7 @@ def drive_run(k0, dt, inv_j, g, dir0, anchor, ratios, phi0, rates, theta0, perio
     nph = rates.shape[0]
     w = st[0]
     dphi = st[1]
+    sgn = st[2]
     for k in range(n):
         if (k0 + k) % anchor == 0 and dphi != 0.0:
             for s in range(ns):
@@ -103,23 +109,22 @@ def drive_run(k0, dt, inv_j, g, dir0, anchor, ratios, phi0, rates, theta0, perio
                 a -= p
             out_theta[k, j] = a
         u = controller_step(cp, cs, cmd[k], w)
-        tm = u + harmonic_torque(out_phi[k, 0], rip_o, rip_a, rip_p)
+        tm = u + harmonic_torque(out_phi[k, input_shaft], rip_o, rip_a, rip_p)
         tl = load_cmd[k] + fluct[k] + harmonic_torque(out_phi[k, load_shaft], lh_o, lh_a, lh_p)
-        d = dir0
-        if w > 0.0:
-            d = 1.0
-        elif w < 0.0:
-            d = -1.0
-        acc = (tm - g * tl * d) * inv_j
+        if w * sgn < -band:
+            sgn = -sgn
+        acc = (tm - g * tl * sgn) * inv_j
         out_w[k] = w
         out_acc[k] = acc
         out_tm[k] = tm
         out_tl[k] = tl
+        out_dir[k] = sgn
         w_next = w + acc * dt
         dphi += 0.5 * (w + w_next) * dt
         w = w_next
     st[0] = w
     st[1] = dphi
+    st[2] = sgn
 
 
 class ControlledDrive:
@@ -130,7 +135,7 @@ class ControlledDrive:
 
     def __init__(self, drive_cfg, ratios, sample_rate_hz: float, inertia_kg_m2: float, load_ratio: float,
                  load_shaft: int, speed_rad_s: float = 0.0, load_torque_n_m: float = 0.0, direction: float = 1.0,
-                 seed=0, phase_rates=(), phase_periods=(), phase_offsets=()):
+                 seed=0, phase_rates=(), phase_periods=(), phase_offsets=(), input_shaft: int = 0):
         ctl = drive_cfg.controller
         if ctl.encoder is not None:
             raise ConfigError(f"drive.controller.encoder {ctl.encoder!r}: the engine's speed loop reads the motor "
@@ -141,6 +146,7 @@ class ControlledDrive:
         self.inertia_kg_m2 = float(inertia_kg_m2)
         self.g = abs(float(load_ratio))
         self.load_shaft = int(load_shaft)
+        self.input_shaft = int(input_shaft)
         self.dir0 = float(direction)
         if ctl.proportional_gain_n_m_s_per_rad is not None:
             kp, ki = ctl.proportional_gain_n_m_s_per_rad, ctl.integral_gain_n_m_per_rad or 0.0
@@ -164,12 +170,13 @@ class ControlledDrive:
         self.phi0 = np.zeros(len(self.ratios))
         self.theta0 = np.mod(np.asarray(phase_offsets, dtype=float), self.phase_periods) if len(phase_rates) \
             else np.zeros(0)
-        self.st = np.array([float(speed_rad_s), 0.0])
+        self.st = np.array([float(speed_rad_s), 0.0, math.copysign(1.0, speed_rad_s) if speed_rad_s else self.dir0])
         self.command = float(speed_rad_s)
         self._cmd = (0, float(speed_rad_s), float(speed_rad_s), 0)      # (k0, from, to, samples)
         self.index = 0
         self.motor_torque = np.zeros(0)
         self.load_torque = np.zeros(0)
+        self.direction = np.zeros(0)
         self._last_acc = 0.0
         self._trig = np.full((len(self.ratios), 3), np.nan)
 
@@ -208,19 +215,23 @@ class ControlledDrive:
         The actual motor and load torques are left in `motor_torque` and `load_torque`."""
         if start != self.index:
             raise ValueError(f"the controlled drive is at sample {self.index}, got {start}")
-        cmd = np.array([self.command_at(start + i) for i in range(n)]) if self._cmd[3] else np.full(n, self._cmd[2])
+        if self._cmd[3]:
+            k0, a, b, m = self._cmd
+            cmd = a + (b - a) * np.clip((np.arange(start, start + n) - k0) / m, 0.0, 1.0)
+        else:
+            cmd = np.full(n, self._cmd[2])
         load_cmd = np.zeros(n) if load_torque is None else np.ascontiguousarray(load_torque, dtype=float)
         fluct = self.noise.samples(n) if self.noise is not None else np.zeros(n)
-        w, acc, tm, tl = (np.empty(n) for _ in range(4))
+        w, acc, tm, tl, dirs = (np.empty(n) for _ in range(5))
         theta = out_theta if out_theta is not None else np.empty((n, 0))
         cos = out_cos if out_cos is not None else np.empty((n, len(self.ratios)))
         sin = out_sin if out_sin is not None else np.empty((n, len(self.ratios)))
         nph = theta.shape[1]
-        drive_run(start, self.dt, 1.0 / self.inertia_kg_m2, self.g, self.dir0, ANCHOR_SAMPLES, self.ratios,
-                  self.phi0, self.phase_rates[:nph], self.theta0[:nph], self.phase_periods[:nph], self.params,
-                  self.cstate, cmd, load_cmd, fluct, *self.ripple, *self.load_terms, self.load_shaft, self.st,
-                  self._trig, w, acc, tm, tl, out_phi, theta, cos, sin)
+        drive_run(start, self.dt, 1.0 / self.inertia_kg_m2, self.g, DIRECTION_BAND_RAD_S, ANCHOR_SAMPLES,
+                  self.ratios, self.phi0, self.phase_rates[:nph], self.theta0[:nph], self.phase_periods[:nph],
+                  self.params, self.cstate, cmd, load_cmd, fluct, *self.ripple, *self.load_terms, self.input_shaft,
+                  self.load_shaft, self.st, self._trig, w, acc, tm, tl, dirs, out_phi, theta, cos, sin)
         self.index = start + n
-        self.motor_torque, self.load_torque = tm, tl
+        self.motor_torque, self.load_torque, self.direction = tm, tl, dirs
         self._last_acc = float(acc[-1]) if n else self._last_acc
         return w, acc

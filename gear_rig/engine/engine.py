@@ -1,14 +1,17 @@
 """The real-time time-domain engine: drive kinematics -> inputs -> reduced discrete dynamics (per-sample kernel with
 the mesh-contact feedback) -> outputs (one BLAS product) -> sensors -> blocks.
 
-Linear structural model about the prescribed rigid-body rotation (the torsional rigid mode is not a state), with the
-gear meshes' tooth contact solved per sample where a mesh has a contact model (gear_rig/engine/mesh_contact.py).
+Linear structural model about the rigid-body rotation (the torsional rigid mode is not an elastic state): prescribed
+by the command for `drive.kind: ideal` (gear_rig/engine/motor.py), integrated under the speed loop for `kind: motor`
+(gear_rig/engine/drive_loop.py); the gear meshes' tooth contact is solved per sample where a mesh has a contact
+model (gear_rig/engine/mesh_contact.py).
 Gyroscopics are rescheduled on a speed grid (gear_rig/engine/schedule.py) at fixed sample indices, so results do not
 depend on how a run is cut into `step` calls (bit for bit with the same cut, to rounding otherwise).
 """
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
 import math
 
@@ -33,6 +36,7 @@ from gear_rig.model.elements.bearing import bearing_stiffness
 
 STEADY_GRID = 2048      # angle samples per shaft revolution for the Fourier series of the start state
 CHUNK_SAMPLES = 512     # samples per kernel call and output product (keeps the work arrays in cache)
+LOAD_ZONE_SAMPLES = 512     # the bearing defects' load zone follows the commanded load at these sample indices
 
 
 def sensor_rows(model, spec) -> np.ndarray:
@@ -128,7 +132,8 @@ class Engine:
                                          np.random.SeedSequence(seed, spawn_key=(12, 0)),
                                          phase_rates=self.contact.phase_rates,
                                          phase_periods=self.contact.phase_periods,
-                                         phase_offsets=self.contact.phase_offsets)
+                                         phase_offsets=self.contact.phase_offsets,
+                                         input_shaft=self.shaft_names.index(cfg.drive.shaft))
         else:
             self.drive = Drive(ratios, st.sample_rate_hz, st.motor_time_constant_s, st.max_accel_rad_s2,
                                st.initial_speed_rad_s, phase_rates=self.contact.phase_rates,
@@ -143,6 +148,7 @@ class Engine:
         self._defect_bearings: tuple[str, ...] = ()
         self.bearing_defects = None          # BearingDefectSet of the faults' localized bearing defects
         self._load_key = None
+        self._load_interval = -1
         self.sample_index = 0
         self._origin = 0
         self._set_reduced(model)
@@ -235,6 +241,7 @@ class Engine:
         self.bearing_loads = (BearingLoads(model, self.reduced.B[:, lay.slices["torque"].start], self._defect_bearings)
                               if self._defect_bearings else None)
         self._load_key = None
+        self._load_interval = -1
         spacing = st.speed_tolerance_rad_s
         if spacing is None:
             spacing = auto_spacing_rad_s(self.reduced, st.schedule_probe_speed_rad_s)
@@ -298,7 +305,8 @@ class Engine:
 
     def set_speed_command(self, rad_s: float, ramp_s: float = 0.0) -> None:
         """From the next sample on the speed command is rad_s (input shaft, signed), reached by a linear ramp over
-        ramp_s seconds (0: a step); the motor follows through its lag and rate limit."""
+        ramp_s seconds (0: a step); an ideal drive follows it through its lag and rate limit, a motor drive takes it
+        as its speed loop's set-point."""
         if not math.isfinite(rad_s):
             raise ConfigError(f"speed command must be finite, got {rad_s!r}")
         if not (math.isfinite(ramp_s) and ramp_s >= 0):
@@ -346,8 +354,10 @@ class Engine:
             from gear_rig.engine.bearing_defects import BearingDefectSet
             fs = self.settings.sample_rate_hz
             self.bearing_defects = (BearingDefectSet(self.base_model, faults.bearing_defects, fs, self.seed,
-                                                     self.shaft_names) if faults.bearing_defects else None)
+                                                     self.shaft_names, previous=self.bearing_defects)
+                                    if faults.bearing_defects else None)
             self._load_key = None
+            self._load_interval = -1
         self.contact.set_faults(faults)
         self._faults = faults
         self.inputs = InputBuilder(self.model, faults, self.contact.meshes)
@@ -443,55 +453,61 @@ class Engine:
         futures = [None, None]
         slot = 0
         pos = 0
-        while pos < total:
-            absolute = self.sample_index + pos
-            rel = absolute - self._origin
-            if rel % S == 0 and absolute > self._checked:
-                self._checked = absolute
-                if abs(speed[pos] - self._sys.input_speed_rad_s) > self.speed_spacing_rad_s:
-                    new = self._system(speed[pos])
-                    ufull = self._full_u(u[pos], cols, self._dF)
-                    self._z = new.causal_state(self._sys.state_at(self._z, ufull), ufull)
-                    self._sys = new
-                trend = speed[-1] - speed[0]
-                if trend:   # speeding up or slowing down: have the next grid system built ahead of time
-                    self._cache.prefetch(self._sys.input_speed_rad_s + math.copysign(self.speed_spacing_rad_s,
-                                                                                       trend))
-            sys = self._sys
-            end = min(total, pos + S - rel % S, pos + CHUNK_SAMPLES)
-            n = end - pos
-            parts = self._product(sys, cols)
-            nz2 = 2 * sys.n_states
-            na = len(cols)
-            if futures[slot] is not None:       # the chunk that last used this slot's buffers is done
-                futures[slot].result()
-                futures[slot] = None
-            X = self._buffer(f"X{slot}", (n, nz2 + na + nmc))
-            X[:, nz2:nz2 + na] = u[pos:end]
-            W = self._buffer("W", (n, nz2))
-            np.matmul(X[:, nz2:nz2 + na], parts["G"], out=W)
-            if nmc:
-                Pobs = self._buffer("P", (n, 2 * nmc))
-                np.matmul(X[:, nz2:nz2 + na], parts["Dobs"], out=Pobs)
-                dF = self._buffer("dF", (n, nmc))
-                F = self._buffer(f"F{slot}", (n, nmc))
-                delta, ddelta = contact.delta_views(u[pos:end], cols, self.reduced.layout)
-                contact.scan(sys, parts, W, Pobs, theta[pos:end], delta, ddelta, self._z, self._dF, self._active,
-                             X, dF, F, self.contact_stats)
-                X[:, nz2 + na:] = dF
-            elif jit.HAVE_NUMBA:
-                kernels.scan(sys.lam_re, sys.lam_im, W, self._z, X)
-            else:
-                self._numpy_scan(sys, W, X)
-            if pool is not None:
-                futures[slot] = pool.submit(self._outputs, X, F if nmc else None, parts, data, pos, end, slot)
-            else:
-                self._outputs(X, F if nmc else None, parts, data, pos, end, slot)
-            slot = 1 - slot
-            pos = end
-        for fut in futures:
-            if fut is not None:
-                fut.result()
+        done = False
+        try:
+            while pos < total:
+                absolute = self.sample_index + pos
+                rel = absolute - self._origin
+                if rel % S == 0 and absolute > self._checked:
+                    self._checked = absolute
+                    if abs(speed[pos] - self._sys.input_speed_rad_s) > self.speed_spacing_rad_s:
+                        new = self._system(speed[pos])
+                        ufull = self._full_u(u[pos], cols, self._dF)
+                        self._z = new.causal_state(self._sys.state_at(self._z, ufull), ufull)
+                        self._sys = new
+                    trend = speed[-1] - speed[0]
+                    if trend:   # speeding up or slowing down: have the next grid system built ahead of time
+                        self._cache.prefetch(self._sys.input_speed_rad_s + math.copysign(self.speed_spacing_rad_s,
+                                                                                           trend))
+                sys = self._sys
+                end = min(total, pos + S - rel % S, pos + CHUNK_SAMPLES)
+                n = end - pos
+                parts = self._product(sys, cols)
+                nz2 = 2 * sys.n_states
+                na = len(cols)
+                if futures[slot] is not None:       # the chunk that last used this slot's buffers is done
+                    futures[slot].result()
+                    futures[slot] = None
+                X = self._buffer(f"X{slot}", (n, nz2 + na + nmc))
+                X[:, nz2:nz2 + na] = u[pos:end]
+                W = self._buffer("W", (n, nz2))
+                np.matmul(X[:, nz2:nz2 + na], parts["G"], out=W)
+                if nmc:
+                    Pobs = self._buffer("P", (n, 2 * nmc))
+                    np.matmul(X[:, nz2:nz2 + na], parts["Dobs"], out=Pobs)
+                    dF = self._buffer("dF", (n, nmc))
+                    F = self._buffer(f"F{slot}", (n, nmc))
+                    delta, ddelta = contact.delta_views(u[pos:end], cols, self.reduced.layout)
+                    contact.scan(sys, parts, W, Pobs, theta[pos:end], delta, ddelta, self._z, self._dF, self._active,
+                                 X, dF, F, self.contact_stats)
+                    X[:, nz2 + na:] = dF
+                elif jit.HAVE_NUMBA:
+                    kernels.scan(sys.lam_re, sys.lam_im, W, self._z, X)
+                else:
+                    self._numpy_scan(sys, W, X)
+                if pool is not None:
+                    futures[slot] = pool.submit(self._outputs, X, F if nmc else None, parts, data, pos, end, slot)
+                else:
+                    self._outputs(X, F if nmc else None, parts, data, pos, end, slot)
+                slot = 1 - slot
+                pos = end
+            done = True
+        finally:     # never leave the worker writing into this block's buffers after we return or raise
+            pending = [f for f in futures if f is not None]
+            concurrent.futures.wait(pending)
+            if done:
+                for f in pending:
+                    f.result()
 
     def _outputs(self, X: np.ndarray, F: np.ndarray | None, parts: dict, data: np.ndarray, pos: int, end: int,
                  slot: int) -> None:
@@ -509,16 +525,26 @@ class Engine:
             e0 = self.n_ideal + self.n_sensor_rows
             self._twist[pos:end] = Y[:, e0:e0 + self.n_encoder_rows]
 
-    def _bearing_defect_forces(self, phi: np.ndarray, speed: np.ndarray, torque_x_direction: float,
+    def _bearing_defect_forces(self, phi: np.ndarray, speed: np.ndarray, direction: np.ndarray,
                                out: np.ndarray) -> None:
         """The localized bearing defects' impact forces of this block into out[n, 2 x defect bearings] (on the
-        shaft; the input matrix puts the reaction on the housing), with the load zone of the block's static load."""
-        key = round(torque_x_direction, 6)
-        if key != self._load_key:
-            self.bearing_defects.set_loads(self.bearing_loads.load(torque_x_direction))
-            self._load_key = key
+        shaft; the input matrix puts the reaction on the housing). The load zone follows the static load of the
+        commanded load torque (gear_rig/engine/bearing_loads.py), updated at fixed sample indices (multiples of
+        LOAD_ZONE_SAMPLES), so a run gives the same impacts however it is cut into blocks."""
+        k0, n = self.sample_index, len(speed)
         speeds = speed[:, None] * self.drive.ratios[None, :]
-        out[:] = self.bearing_defects.step(phi, speeds).reshape(len(speed), -1)
+        pos = 0
+        while pos < n:
+            interval = (k0 + pos) // LOAD_ZONE_SAMPLES
+            end = min(n, (interval + 1) * LOAD_ZONE_SAMPLES - k0)
+            if interval != self._load_interval:     # this interval's first sample: blocks are consecutive
+                self._load_interval = interval
+                load = float(self._torque_at(interval * LOAD_ZONE_SAMPLES, 1)[0] * direction[pos])
+                if load != self._load_key:
+                    self.bearing_defects.set_loads(self.bearing_loads.load(load))
+                    self._load_key = load
+            out[pos:end] = self.bearing_defects.step(phi[pos:end], speeds[pos:end]).reshape(end - pos, -1)
+            pos = end
 
     def _drive_channels(self, data: np.ndarray, phi: np.ndarray, speed: np.ndarray) -> None:
         """Motor and load torque (kind motor) and the encoders' channels of this block."""
@@ -574,16 +600,17 @@ class Engine:
         if self.controlled:    # the rigid motion under the speed loop; the actual load torque (fluctuation, terms)
             speed, accel = self.drive.samples(k, n, phi, theta, cos, sin, load_torque=torque)
             torque = self.drive.load_torque
+            direction = self.drive.direction
         else:
             speed, accel = self.drive.samples(k, n, phi, theta, cos, sin)
-        direction = np.sign(speed)
-        direction[direction == 0] = self.direction0
+            direction = np.sign(speed)
+            direction[direction == 0] = self.direction0
         base = self.inputs.active_columns(self.reduced.layout, torque)
         cols = np.concatenate([base, self._bearing_cols]) if self.bearing_defects is not None else base
         u = self._buffer("U", (n, len(cols)))
         self.inputs.build_fast(speed, accel, phi, cos, sin, torque, direction, u[:, :len(base)], base)
         if self.bearing_defects is not None:
-            self._bearing_defect_forces(phi, speed, float(torque[0] * direction[0]), u[:, len(base):])
+            self._bearing_defect_forces(phi, speed, direction, u[:, len(base):])
         if not self._started:
             self._started = True
             if self.settings.start_at_equilibrium:      # (bearing impacts are transients: not in the start state)

@@ -23,8 +23,10 @@ digital filter has H's frequency response over the band the anti-alias filter pa
   iteration (K. Steiglitz, L. McBride, IEEE Trans. Automatic Control 10 (1965) 461-464) with relative weighting,
   unstable poles reflected into the unit circle.
 
-`mounted_resonance_sos` returns the sections and the largest relative magnitude error against H over the pass band,
-which `gear_rig.engine.sensors` reports (docs/sensors.md lists it for the default sensors).
+`mounted_resonance_sos` returns the sections and the largest magnitude error against H over the pass band (relative
+to the larger of |H| and 1, so that the decaying response above an in-band resonance counts against the pass-band
+level); `gear_rig.engine.sensors` refuses a sensor whose error exceeds 25 % (e.g. a 25 kHz resonance at 50 kHz
+without an anti-alias filter) and keeps it in `SensorChain.resonance_error` (docs/sensors.md).
 """
 
 from __future__ import annotations
@@ -91,9 +93,9 @@ def _fitted(resonance_hz: float, q: float, sample_rate_hz: float, fit_hz: float,
 
 def mounted_resonance_sos(resonance_hz: float, q: float, sample_rate_hz: float,
                           passband_hz: float | None = None) -> tuple[np.ndarray, float]:
-    """(sections [n, 6] in scipy's sos layout, largest relative magnitude error against H over [0, passband_hz])
-    of the mounted resonance at `resonance_hz` with quality factor `q`; passband_hz: the anti-alias corner that
-    follows (None: up to 0.45 fs)."""
+    """(sections [n, 6] in scipy's sos layout, largest magnitude error against H over [0, passband_hz], relative to
+    the larger of |H| and the unit low-frequency gain) of the mounted resonance at `resonance_hz` with quality
+    factor `q`; passband_hz: the anti-alias corner that follows (None: up to 0.45 fs)."""
     top = IN_BAND_FRACTION * sample_rate_hz
     band = top if passband_hz is None else min(passband_hz, top)
     if resonance_hz < top:
@@ -102,5 +104,6 @@ def mounted_resonance_sos(resonance_hz: float, q: float, sample_rate_hz: float,
         sos = _fitted(resonance_hz, q, sample_rate_hz, min(top, 1.5 * band))
     f = np.linspace(0.0, band, 2000)
     _, h = scipy.signal.sosfreqz(sos, worN=f, fs=sample_rate_hz)
-    error = float(np.max(np.abs(np.abs(h) / np.abs(response(f, resonance_hz, q)) - 1.0)))
+    target = np.abs(response(f, resonance_hz, q))
+    error = float(np.max(np.abs(np.abs(h) - target) / np.maximum(target, 1.0)))
     return sos, error

@@ -17,10 +17,18 @@ _pool: ThreadPoolExecutor | None = None
 _lock = threading.Lock()
 
 
+def _cores() -> int:
+    """The cores this process may run on (its affinity, e.g. in a container), not the host's."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
 def output_pool() -> ThreadPoolExecutor | None:
     """The shared output worker, or None on a one-core machine."""
     global _pool
-    if (os.cpu_count() or 1) < 2:
+    if _cores() < 2:
         return None
     with _lock:
         if _pool is None:

@@ -27,6 +27,7 @@ from gear_rig.errors import ConfigError
 
 MAX_SECTIONS = 4
 MAX_MECHANICAL_SECTIONS = 2
+MAX_RESONANCE_ERROR = 0.25      # largest magnitude error of the mounted resonance's digital form up to the band
 
 
 @njit(refcount=False)
@@ -107,6 +108,13 @@ class SensorChain:
             if s.mounted_resonance_hz is not None:
                 sections, self.resonance_error[i] = mounted_resonance_sos(
                     s.mounted_resonance_hz, s.mounted_q, sample_rate_hz, s.bandwidth_hz)
+                if self.resonance_error[i] > MAX_RESONANCE_ERROR:
+                    band = f"{s.bandwidth_hz:g} Hz" if s.bandwidth_hz is not None else "0.45 x the sample rate"
+                    raise ConfigError(
+                        f"sensor {s.name!r}: its mounted resonance ({s.mounted_resonance_hz:g} Hz, Q {s.mounted_q:g}) "
+                        f"cannot be represented at {sample_rate_hz:g} Hz up to {band}: the digital filter is "
+                        f"{100 * self.resonance_error[i]:.0f} % off (at most {100 * MAX_RESONANCE_ERROR:.0f} %); "
+                        "raise sample_rate_hz, lower bandwidth_hz or drop mounted_resonance_hz")
                 self.pre[i, :len(sections)] = sections
                 self.npre[i] = len(sections)
         filtered = self.nsec[:n] > 0

@@ -116,8 +116,13 @@ def _shaft_tree(model: Model) -> tuple[dict, dict]:
 
 
 def load_shaft(model: Model) -> str:
-    """The shaft the output load torque acts on: the deepest (in meshes) from the input; ties: first in config
-    (`gear_rig.model.drive_coupling.default_load_shaft`, which also places a motor drive's load inertia)."""
+    """The shaft the output load torque acts on: a motor drive's `drive.load.shaft` when it names one, else the
+    deepest (in meshes) from the input; ties: first in config (`gear_rig.model.drive_coupling.default_load_shaft`).
+    One rule for every user: the engine's torque input, the static mesh and bearing loads, the node's shaft
+    torques."""
+    load = model.config.drive.load
+    if load is not None and load.shaft is not None:
+        return load.shaft
     return default_load_shaft(model.config)
 
 

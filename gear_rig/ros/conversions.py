@@ -57,6 +57,9 @@ class BlockMessage:
         return self.msg
 
 
+MEASURING_LINES = 64       # encoders with at least this many lines measure a shaft's angle for joint_states
+
+
 @dataclass(frozen=True)
 class TypedLayout:
     """Which vibration columns feed which typed message; -1 = the channel does not exist.
@@ -64,8 +67,8 @@ class TypedLayout:
     accelerometers: (thing, (cx, cy, cz)) -> sensor_msgs/Imu linear_acceleration [m/s^2]
     displacements: (thing, (cx, cy, cz)) -> geometry_msgs/Vector3Stamped [m] (gear centres)
     mesh_forces: (mesh, column, unit direction (3,)) -> geometry_msgs/WrenchStamped force [N]
-    shafts: names, angle / speed / torque columns -> sensor_msgs/JointState (a shaft with an encoder: its counted
-    angle and speed estimate, the measured ones; otherwise the ideal ones)
+    shafts: names, angle / speed / torque columns -> sensor_msgs/JointState (a shaft with an encoder of >= 64 lines:
+    its counted angle and speed estimate, the measured ones; otherwise the ideal ones)
     """
 
     accelerometers: tuple
@@ -115,13 +118,18 @@ def typed_layout(names: list[str], units: list[str], model, accelerometers: set[
 
 
 def _measuring_encoders(model, col: dict) -> dict:
-    """shaft -> the first encoder on it whose channels are in the block (the motor's counts for the input shaft),
-    whose counted angle and speed estimate `joint_states` carries instead of the ideal ones (docs/drive.md)."""
+    """shaft -> the first encoder on it with at least MEASURING_LINES lines whose channels are in the block (the
+    motor's for the input shaft, the load's for the load shaft), whose counted angle and speed estimate
+    `joint_states` carries instead of the ideal ones (docs/drive.md). A tachometer (few lines) is not a shaft-angle
+    sensor: its counted angle stays at 0."""
+    from gear_rig.model.excitation import load_shaft
     drive = model.config.drive
     out: dict = {}
     for e in drive.encoders:
-        shaft = drive.shaft if e.location == "motor" else e.shaft
-        if shaft is not None and shaft not in out and f"{e.name}.angle" in col and f"{e.name}.speed" in col:
+        shaft = {"motor": drive.shaft, "load": load_shaft(model) if e.location == "load" else None}.get(
+            e.location, e.shaft)
+        if (shaft is not None and shaft not in out and e.lines_per_rev >= MEASURING_LINES
+                and f"{e.name}.angle" in col and f"{e.name}.speed" in col):
             out[shaft] = e.name
     return out
 
