@@ -726,3 +726,24 @@ def test_the_params_file_lists_every_parameter_with_its_default():
     text = (default_config_path().parent / "sim_params.yaml").read_text(encoding="utf-8")
     values = yaml.safe_load(text)["/**"]["ros__parameters"]
     assert values == {name: spec.default for name, spec in sim_params.PARAMETERS.items()}
+
+
+def test_a_motor_rig_publishes_its_encoders_and_joint_states_carries_their_measured_angle(ros):
+    """config/motor_rig.yaml: the encoders' channels are in the vibration stream, and joint_states gives shaft1 the
+    motor encoder's counted angle (multiples of its 1024-line pitch) and speed estimate, not the ideal ones."""
+    rig = rigs.REPO_ROOT / "config" / "motor_rig.yaml"
+    with running_sim(rig, initial_speed_rad_s=SPEED, initial_torque_n_m=100.0) as (_, probe):
+        probe.wait_for(lambda p: len(p.joints) > 20 and len(p.blocks) > 20, what="joint_states and blocks")
+        from gear_rig.recording.vibration import parse_channels_label
+        names = parse_channels_label(probe.label)[0]
+        assert {"enc_motor.angle", "enc_motor.speed", "tacho3.pulse", "motor.torque"} <= set(names)
+        with probe.lock:
+            joints = list(probe.joints[-10:])
+    pitch = 2 * math.pi / 1024
+    for msg in joints:
+        i = msg.name.index("shaft1")
+        counts = msg.position[i] / pitch
+        assert abs(counts - round(counts)) < 1e-6                # a counted angle
+        assert msg.velocity[i] == pytest.approx(SPEED, rel=0.02)  # the M/T estimate near the commanded speed
+        shaft3 = msg.name.index("shaft3")                          # a 1/rev tacho does not replace its angle
+        assert msg.position[shaft3] != 0.0
