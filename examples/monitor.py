@@ -55,7 +55,7 @@ class Monitor(Node):
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--channel", default="acc_b1a.y", help="channel name (default acc_b1a.y)")
+    ap.add_argument("--channel", default="acc_b1a.x", help="channel (default acc_b1a.x: x carries gear faults best)")
     ap.add_argument("--seconds", type=float, default=10.0, help="how long to listen (wall s)")
     args = ap.parse_args()
     rclpy.init()
