@@ -162,3 +162,21 @@ def test_contact_mesh_steady_state_matches_the_frequency_domain_loaded_te():
             cols = np.column_stack([np.cos(w * t), np.sin(w * t), np.ones_like(t)])
             c = np.linalg.lstsq(cols, f, rcond=None)[0]
             assert np.hypot(c[0], c[1]) == pytest.approx(expected, rel=0.03), (mesh.name, w)
+
+
+def test_engines_sharing_a_model_give_what_engines_on_a_fresh_model_give():
+    """The healthy pair tables and the error basis are cached per model and shared by its engines (fleet workers
+    set up one engine per run on one model). An earlier engine with another gearbox instance and a cracked tooth
+    must leave nothing in the shared tables that changes a later engine's samples, for either instance."""
+    crack = {"tooth_defects": [{"gear": "gear1", "tooth": 3, "severity": 0.5}]}
+
+    def run(model, seed, faults=None):
+        steps = [(100, lambda e: e.set_faults(faults))] if faults else []
+        return _run(model, 400, instance_seed=seed, steps=steps)[0]
+
+    shared = _model()
+    first = run(shared, 5, crack)
+    second = run(shared, 2)
+    assert np.array_equal(second, run(_model(), 2))
+    assert np.array_equal(first, run(_model(), 5, crack))
+    assert not np.allclose(first, second)         # the two instances differ, so the test can tell them apart

@@ -96,6 +96,17 @@ def test_a_resonance_above_nyquist_keeps_its_in_band_gain_rise():
     assert np.all(np.abs(np.roots(np.poly(np.concatenate([np.roots(s[3:]) for s in sos])))) < 1)
 
 
+
+def test_the_memoized_resonance_filter_is_each_callers_own_copy():
+    """mounted_resonance_sos is memoized; a caller that writes into its sections must not change the next caller's."""
+    sos, err = mounted_resonance_sos(28_000.0, 30.0, 50_000.0, 10_000.0)
+    reference = sos.copy()
+    sos[:] = 0.0
+    again, err_again = mounted_resonance_sos(28_000.0, 30.0, 50_000.0, 10_000.0)
+    np.testing.assert_array_equal(again, reference)
+    assert err_again == err
+    assert not np.shares_memory(again, sos)
+
 def test_the_mounted_resonance_rings_in_an_engine_run_with_bearing_impacts(model):
     """At 100 kHz with a wide anti-alias filter, the impacts of an outer-race defect ring the accelerometer's own
     resonance: the spectrum around 28 kHz stands far above the same run's with the resonance removed."""

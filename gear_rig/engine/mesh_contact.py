@@ -21,6 +21,8 @@ tables, whatever its hunting period lcm(z1, z2) (the tooth indices of pair n com
 from __future__ import annotations
 
 import math
+import threading
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -146,12 +148,30 @@ def _stack(tables: list[MeshTables]) -> dict:
                 e1tab=cat(e1, float, gmax), e2tab=cat(e2, float, gmax), e1ofs=ofs["e1"], e2ofs=ofs["e2"])
 
 
+_TABLE_CACHES: dict[int, tuple[weakref.ref, dict]] = {}
+_TABLE_CACHES_LOCK = threading.Lock()
+
+
+def table_cache(model) -> dict:
+    """The fault-independent tooth-pair tables of `model` (immutable), shared by all its engines: a fleet worker
+    sets up an engine per run on one memoised model, and these tables cost about 60 ms a set-up on the default rig.
+    Dropped with the model."""
+    with _TABLE_CACHES_LOCK:
+        entry = _TABLE_CACHES.get(id(model))
+        if entry is not None and entry[0]() is model:
+            return entry[1]
+        cache: dict = {}
+        _TABLE_CACHES[id(model)] = (weakref.ref(model), cache)
+        weakref.finalize(model, _TABLE_CACHES.pop, id(model), None)
+        return cache
+
+
 class MeshContact:
     """The contact meshes of a model under engine settings, and their kernel arrays (rebuilt on tooth faults)."""
 
     def __init__(self, model, settings, shaft_names: list[str]):
         self.model, self.settings = model, settings
-        self._cache: dict = {}
+        self._cache = table_cache(model)
         self.tables = self._build(None)
         self.meshes = np.array([t.mesh for t in self.tables], dtype=np.intp)
         self.n_meshes = len(self.tables)

@@ -95,9 +95,11 @@ def tooth_pair_tables(model, k: int, settings, faults, cache: dict | None = None
     s = np.arange(G) / Q
     key = ("ideal", k)
     if key not in cache:
-        cache[key] = fk * pair_tables(pair, s, material=material)[0]
+        k_ideal = fk * pair_tables(pair, s, material=material)[0]
+        k_ideal[s >= eps] = 0.0
+        k_ideal.flags.writeable = False          # shared by every engine of this model (see build_mesh_tables)
+        cache[key] = k_ideal
     k_ideal = cache[key]
-    k_ideal[s >= eps] = 0.0
     mean = _cycle_mean(k_ideal, Q)
     scale = mesh.stiffness_n_per_m / mean
 
@@ -143,7 +145,9 @@ def tooth_pair_tables(model, k: int, settings, faults, cache: dict | None = None
                     tooth = Tooth(deviation=dev)
                     args = (tooth, None) if gear == 1 else (None, tooth)
                     rows.append(fe * pair_tables(pair, s, *args, material=material)[1])
-                cache[bkey] = np.array(rows)
+                basis_rows = np.array(rows)
+                basis_rows.flags.writeable = False
+                cache[bkey] = basis_rows
             B = cache[bkey]
             for t in range(out.shape[0]):
                 dev = errors.deviation(t)
@@ -172,7 +176,9 @@ def tooth_pair_tables(model, k: int, settings, faults, cache: dict | None = None
 
 def build_mesh_tables(model, settings, faults=None, cache: dict | None = None) -> list[MeshTables]:
     """One MeshTables per mesh whose rig-file mesh_model is 'contact' (none when settings.mesh_physics is
-    'linear'), in mesh order. `cache` (a dict) keeps the fault-independent tables between calls."""
+    'linear'), in mesh order. `cache` (a dict) keeps the fault-independent tables between calls: the healthy pair's
+    stiffness and the error basis, which depend on the gear geometry only (not on faults, settings or the instance
+    seed); the engine shares one per model (`gear_rig.engine.mesh_contact.table_cache`)."""
     if settings.mesh_physics == "linear":
         return []
     out = []

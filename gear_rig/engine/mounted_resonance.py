@@ -31,6 +31,7 @@ without an anti-alias filter) and keeps it in `SensorChain.resonance_error` (doc
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -95,7 +96,19 @@ def mounted_resonance_sos(resonance_hz: float, q: float, sample_rate_hz: float,
                           passband_hz: float | None = None) -> tuple[np.ndarray, float]:
     """(sections [n, 6] in scipy's sos layout, largest magnitude error against H over [0, passband_hz], relative to
     the larger of |H| and the unit low-frequency gain) of the mounted resonance at `resonance_hz` with quality
-    factor `q`; passband_hz: the anti-alias corner that follows (None: up to 0.45 fs)."""
+    factor `q`; passband_hz: the anti-alias corner that follows (None: up to 0.45 fs).
+
+    The result is a pure function of the four numbers and is memoized (the Steiglitz-McBride fit costs about 6 ms,
+    paid by every accelerometer of every engine set-up before; a fleet worker sets up an engine per run). The
+    caller gets its own copy of the sections."""
+    sos, error = _mounted_resonance_sos(float(resonance_hz), float(q), float(sample_rate_hz),
+                                        None if passband_hz is None else float(passband_hz))
+    return sos.copy(), error
+
+
+@functools.lru_cache(maxsize=256)
+def _mounted_resonance_sos(resonance_hz: float, q: float, sample_rate_hz: float,
+                           passband_hz: float | None) -> tuple[np.ndarray, float]:
     top = IN_BAND_FRACTION * sample_rate_hz
     band = top if passband_hz is None else min(passband_hz, top)
     if resonance_hz < top:

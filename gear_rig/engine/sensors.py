@@ -17,6 +17,8 @@ SeedSequence), so the two kinds of noise do not share a stream.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import scipy.signal
 
@@ -174,7 +176,7 @@ class SensorChain:
         if not 0 < spec.bandwidth_hz < 0.5 * sample_rate_hz:
             raise ConfigError(f"sensor {spec.name!r}: bandwidth_hz must be in (0, {0.5 * sample_rate_hz:g}) "
                               f"(below Nyquist), got {spec.bandwidth_hz}")
-        return scipy.signal.butter(spec.filter_order, spec.bandwidth_hz, fs=sample_rate_hz, output="sos")
+        return _butter_sos(int(spec.filter_order), float(spec.bandwidth_hz), float(sample_rate_hz)).copy()
 
     def start_filters_steady(self, mu: np.ndarray, level: np.ndarray) -> None:
         """Set each section's state to its steady state for the physical input x_k = sum_h level_h mu_h^k
@@ -222,3 +224,9 @@ class SensorChain:
         if out is None:
             out = np.empty((x.shape[0], self.n))
         return self.process_rows(np.ascontiguousarray(x, dtype=float), 0, out)
+
+
+@functools.lru_cache(maxsize=256)
+def _butter_sos(order: int, corner_hz: float, sample_rate_hz: float) -> np.ndarray:
+    """The anti-alias Butterworth low-pass as sections (memoized: a fleet worker sets up an engine per run)."""
+    return scipy.signal.butter(order, corner_hz, fs=sample_rate_hz, output="sos")
