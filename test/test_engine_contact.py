@@ -180,3 +180,24 @@ def test_engines_sharing_a_model_give_what_engines_on_a_fresh_model_give():
     assert np.array_equal(second, run(_model(), 2))
     assert np.array_equal(first, run(_model(), 5, crack))
     assert not np.allclose(first, second)         # the two instances differ, so the test can tell them apart
+
+
+def test_a_fault_change_keeps_the_instances_tooth_errors_without_drawing_them_again(monkeypatch):
+    """A tooth fault changes the stiffness tables only; the tooth-error tables of the engine's instance are kept
+    (drawing them cost two thirds of a fault change on the loop thread) and equal a fresh build's."""
+    import gear_rig.engine.mesh_tables as mesh_tables
+
+    model = _model()
+    eng = Engine(model, EngineSettings(sample_rate_hz=20_000.0, initial_speed_rad_s=300.0, initial_torque_n_m=100.0,
+                                       instance_seed=4, sensors=()), seed=0)
+    draws = []
+    real = mesh_tables._gear_errors
+    monkeypatch.setattr(mesh_tables, "_gear_errors", lambda *a: draws.append(a) or real(*a))
+    eng.set_faults({"tooth_defects": [{"gear": "gear1", "tooth": 3, "severity": 0.5}]})
+    assert draws == []
+    fresh = build_mesh_tables(model, eng.settings, None)
+    assert len(draws) > 0                          # the fresh build does draw (the counter works)
+    for kept, new in zip(eng.contact.tables, fresh, strict=True):
+        np.testing.assert_array_equal(kept.e1, new.e1)
+        np.testing.assert_array_equal(kept.e2, new.e2)
+        assert np.any(kept.e1) and np.any(kept.e2)

@@ -172,6 +172,7 @@ class MeshContact:
     def __init__(self, model, settings, shaft_names: list[str]):
         self.model, self.settings = model, settings
         self._cache = table_cache(model)
+        self._instance_cache: dict = {}      # this engine's tooth-error tables (its instance seed)
         self.tables = self._build(None)
         self.meshes = np.array([t.mesh for t in self.tables], dtype=np.intp)
         self.n_meshes = len(self.tables)
@@ -187,7 +188,7 @@ class MeshContact:
 
     def _build(self, faults) -> list[MeshTables]:
         from gear_rig.engine.mesh_tables import build_mesh_tables
-        tables = build_mesh_tables(self.model, self.settings, faults, self._cache)
+        tables = build_mesh_tables(self.model, self.settings, faults, self._cache, self._instance_cache)
         shafts = [s.name for s in self.model.config.shafts]
         self._driving_shaft = [shafts.index(self.model.config.gear(self.model.train.meshes[t.mesh].driving_gear).shaft)
                                for t in tables]

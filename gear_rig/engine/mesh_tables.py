@@ -76,11 +76,56 @@ def _cycle_mean(k_table: np.ndarray, Q: int) -> float:
     return float(trapezoids.sum() / Q)
 
 
-def tooth_pair_tables(model, k: int, settings, faults, cache: dict | None = None) -> MeshTables:
-    """The MeshTables of contact mesh k with tooth-pair tables (module docstring)."""
+def _error_tables(model, k: int, settings, cache: dict, pair, material, fe: float, s: np.ndarray,
+                  G: int) -> tuple[np.ndarray, np.ndarray]:
+    """(e1 [teeth of the driving gear, G], e2 [teeth of the driven gear, G]): each tooth's separation table along the
+    path from its ISO 1328 errors (the instance seed's draw), built from the model's basis tables (the separation is
+    linear in the deviation); zeros with settings.tooth_errors off."""
     from gear_rig.model.gears.errors import FlankDeviation
-    from gear_rig.model.gears.pair import material_of, model_units, pair_of
     from gear_rig.model.gears.stiffness import Tooth, pair_tables
+
+    mesh = model.train.meshes[k]
+    gi, gj = model.config.gear(mesh.driving_gear), model.config.gear(mesh.driven_gear)
+    e1 = np.zeros((gi.teeth, G))
+    e2 = np.zeros((gj.teeth, G))
+    if not settings.tooth_errors:
+        return e1, e2
+    for gear, name, out in ((1, gi.name, e1), (2, gj.name, e2)):
+        errors = _gear_errors(model, name, settings.instance_seed)
+        if errors is None:
+            continue
+        bkey = ("basis", k, gear)
+        if bkey not in cache:
+            basis = [FlankDeviation(offset_m=1.0), FlankDeviation(profile_slope_m=1.0),
+                     FlankDeviation(helix_slope_m=1.0)]
+            basis += [FlankDeviation(profile_form_m=tuple(float(i == j) for i in range(FORM_BASIS)))
+                      for j in range(FORM_BASIS)]
+            rows = []
+            for dev in basis:
+                tooth = Tooth(deviation=dev)
+                args = (tooth, None) if gear == 1 else (None, tooth)
+                rows.append(fe * pair_tables(pair, s, *args, material=material)[1])
+            basis_rows = np.array(rows)
+            basis_rows.flags.writeable = False
+            cache[bkey] = basis_rows
+        B = cache[bkey]
+        for t in range(out.shape[0]):
+            dev = errors.deviation(t)
+            coef = np.r_[dev.offset_m, dev.profile_slope_m, dev.helix_slope_m,
+                         np.resize(np.asarray(dev.profile_form_m, dtype=float), FORM_BASIS)]
+            out[t] = coef @ B
+    e1.flags.writeable = False
+    e2.flags.writeable = False
+    return e1, e2
+
+
+def tooth_pair_tables(model, k: int, settings, faults, cache: dict | None = None,
+                      instance_cache: dict | None = None) -> MeshTables:
+    """The MeshTables of contact mesh k with tooth-pair tables (module docstring). cache: the model's
+    fault-independent tables; instance_cache: one engine's tooth-error tables (they depend on its instance seed, not
+    on the faults, so a fault change does not draw the errors again)."""
+    from gear_rig.model.gears.pair import material_of, model_units, pair_of
+    from gear_rig.model.gears.stiffness import pair_tables
 
     cache = {} if cache is None else cache
     cfg = model.config
@@ -127,33 +172,11 @@ def tooth_pair_tables(model, k: int, settings, faults, cache: dict | None = None
     k_tables = np.array(tables)
 
     # tooth errors: per-tooth separation tables from basis tables (the separation is linear in the deviation)
-    e1 = np.zeros((gi.teeth, G))
-    e2 = np.zeros((gj.teeth, G))
-    if settings.tooth_errors:
-        for gear, name, out in ((1, gi.name, e1), (2, gj.name, e2)):
-            errors = _gear_errors(model, name, settings.instance_seed)
-            if errors is None:
-                continue
-            bkey = ("basis", k, gear)
-            if bkey not in cache:
-                basis = [FlankDeviation(offset_m=1.0), FlankDeviation(profile_slope_m=1.0),
-                         FlankDeviation(helix_slope_m=1.0)]
-                basis += [FlankDeviation(profile_form_m=tuple(float(i == j) for i in range(FORM_BASIS)))
-                          for j in range(FORM_BASIS)]
-                rows = []
-                for dev in basis:
-                    tooth = Tooth(deviation=dev)
-                    args = (tooth, None) if gear == 1 else (None, tooth)
-                    rows.append(fe * pair_tables(pair, s, *args, material=material)[1])
-                basis_rows = np.array(rows)
-                basis_rows.flags.writeable = False
-                cache[bkey] = basis_rows
-            B = cache[bkey]
-            for t in range(out.shape[0]):
-                dev = errors.deviation(t)
-                coef = np.r_[dev.offset_m, dev.profile_slope_m, dev.helix_slope_m,
-                             np.resize(np.asarray(dev.profile_form_m, dtype=float), FORM_BASIS)]
-                out[t] = coef @ B
+    instance_cache = {} if instance_cache is None else instance_cache
+    ekey = ("errors", k, settings.tooth_errors, settings.instance_seed)
+    if ekey not in instance_cache:
+        instance_cache[ekey] = _error_tables(model, k, settings, cache, pair, material, fe, s, G)
+    e1, e2 = instance_cache[ekey]
 
     # mesh phase and the teeth of each pair over the hunting period
     r_j = model.train.speed_ratio[gj.shaft]
@@ -174,11 +197,13 @@ def tooth_pair_tables(model, k: int, settings, faults, cache: dict | None = None
                       points_per_pitch=Q, k_tables=k_tables, v1=v1, v2=v2, e1=e1, e2=e2, t1map=t1map, t2map=t2map)
 
 
-def build_mesh_tables(model, settings, faults=None, cache: dict | None = None) -> list[MeshTables]:
+def build_mesh_tables(model, settings, faults=None, cache: dict | None = None,
+                      instance_cache: dict | None = None) -> list[MeshTables]:
     """One MeshTables per mesh whose rig-file mesh_model is 'contact' (none when settings.mesh_physics is
     'linear'), in mesh order. `cache` (a dict) keeps the fault-independent tables between calls: the healthy pair's
     stiffness and the error basis, which depend on the gear geometry only (not on faults, settings or the instance
-    seed); the engine shares one per model (`gear_rig.engine.mesh_contact.table_cache`)."""
+    seed); the engine shares one per model (`gear_rig.engine.mesh_contact.table_cache`). `instance_cache` keeps one
+    engine's tooth-error tables, so a fault change does not draw them again."""
     if settings.mesh_physics == "linear":
         return []
     out = []
@@ -190,5 +215,5 @@ def build_mesh_tables(model, settings, faults=None, cache: dict | None = None) -
             backlash = backlash_of(model, k) if settings.contact_loss else math.inf
             out.append(constant_tables(model, k, backlash, settings.contact_loss))
         else:
-            out.append(tooth_pair_tables(model, k, settings, faults, cache))
+            out.append(tooth_pair_tables(model, k, settings, faults, cache, instance_cache))
     return out
