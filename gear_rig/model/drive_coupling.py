@@ -40,10 +40,11 @@ class DriveCoupling:
     damping_n_m_s_per_rad: float
 
 
-def shaft_depths(cfg: RigConfig) -> dict:
-    """Depth in meshes of every shaft reachable from the input shaft (0 for the input shaft)."""
+def shaft_tree(cfg: RigConfig) -> tuple[dict, dict]:
+    """(depth, parent): the depth in meshes (0 for the input shaft) and the parent shaft (None for the input shaft)
+    of every shaft reachable from the input shaft, walking the meshes breadth first."""
     shaft_of = {g.name: g.shaft for g in cfg.gears}
-    depth = {cfg.drive.shaft: 0}
+    depth, parent = {cfg.drive.shaft: 0}, {cfg.drive.shaft: None}
     queue = deque([cfg.drive.shaft])
     while queue:
         s = queue.popleft()
@@ -51,9 +52,14 @@ def shaft_depths(cfg: RigConfig) -> dict:
             a, b = shaft_of[mesh.gear_a], shaft_of[mesh.gear_b]
             for here, there in ((a, b), (b, a)):
                 if here == s and there not in depth:
-                    depth[there] = depth[s] + 1
+                    depth[there], parent[there] = depth[s] + 1, s
                     queue.append(there)
-    return depth
+    return depth, parent
+
+
+def shaft_depths(cfg: RigConfig) -> dict:
+    """Depth in meshes of every shaft reachable from the input shaft (0 for the input shaft)."""
+    return shaft_tree(cfg)[0]
 
 
 def default_load_shaft(cfg: RigConfig) -> str:

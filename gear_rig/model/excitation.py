@@ -44,13 +44,12 @@ So a shaft with negative speed whirls the other way and both domains agree (`har
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
 from gear_rig.model.assembly import Model
-from gear_rig.model.drive_coupling import default_load_shaft
+from gear_rig.model.drive_coupling import default_load_shaft, shaft_tree
 
 _SAME_FREQUENCY_REL = 1e-12
 
@@ -96,23 +95,6 @@ class MeshExcitation:
     force_per_load_torque_per_m: float   # mean mesh force F0 (N) per N m of load torque
     eccentric_gears: tuple[EccentricGear, ...]
     stiffness_harmonics: tuple[tuple[int, float, float], ...] = ()   # contact mesh: K/k - 1 = sum A_n cos(n phi + psi)
-
-
-def _shaft_tree(model: Model) -> tuple[dict, dict]:
-    """Depth (in meshes) and parent shaft of every shaft, walking the meshes from the input shaft."""
-    cfg = model.config
-    shaft_of = {g.name: g.shaft for g in cfg.gears}
-    depth, parent = {cfg.drive.shaft: 0}, {cfg.drive.shaft: None}
-    queue = deque([cfg.drive.shaft])
-    while queue:
-        s = queue.popleft()
-        for mesh in cfg.meshes:
-            a, b = shaft_of[mesh.gear_a], shaft_of[mesh.gear_b]
-            for here, there in ((a, b), (b, a)):
-                if here == s and there not in depth:
-                    depth[there], parent[there] = depth[s] + 1, s
-                    queue.append(there)
-    return depth, parent
 
 
 def load_shaft(model: Model) -> str:
@@ -191,7 +173,7 @@ def mesh_input_matrices(model: Model) -> tuple[np.ndarray, np.ndarray]:
 
 def mesh_excitations(model: Model) -> tuple[MeshExcitation, ...]:
     cfg = model.config
-    _, parent = _shaft_tree(model)
+    _, parent = shaft_tree(cfg)
     path, s = set(), load_shaft(model)
     while s is not None:
         path.add(s)
