@@ -328,3 +328,18 @@ def spinning(*nodes):
         stop.set()
         spinner.join(timeout=5.0)
         executor.shutdown()
+
+
+@contextlib.contextmanager
+def probed(node):
+    """Spin `node` with a connected Probe beside it; yields the probe, destroys both afterwards."""
+    try:
+        with spinning(node) as executor:
+            probe = Probe(executor)
+            try:
+                probe.wait_connected()
+                yield probe
+            finally:
+                probe.node.destroy_node()
+    finally:
+        node.destroy_node()

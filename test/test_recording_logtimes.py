@@ -41,16 +41,8 @@ def running_sim(rig_file: Path, **overrides):
     values = {"config": str(rig_file), "sample_rate_hz": FS, "block_duration_s": 0.01, "initial_speed_rad_s": 150.0,
               "diagnostics_period_s": 0.2, **overrides}
     node = SimNode(engine_api=rh.engine_api(), parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
-    try:
-        with rh.spinning(node) as executor:
-            probe = rh.Probe(executor)
-            try:
-                probe.wait_connected()
-                yield node, probe
-            finally:
-                probe.node.destroy_node()
-    finally:
-        node.destroy_node()
+    with rh.probed(node) as probe:
+        yield node, probe
 
 
 def set_faults(probe, text: str) -> None:

@@ -156,16 +156,8 @@ def running_sim(rig_file: Path, api=API, **overrides):
     values = {"config": str(rig_file), "sample_rate_hz": FS, "realtime": False, "block_duration_s": 0.01,
               "diagnostics_period_s": 0.2, **overrides}
     node = SimNode(engine_api=api, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
-    try:
-        with rh.spinning(node) as executor:
-            probe = rh.Probe(executor)
-            try:
-                probe.wait_connected()
-                yield node, probe
-            finally:
-                probe.node.destroy_node()
-    finally:
-        node.destroy_node()
+    with rh.probed(node) as probe:
+        yield node, probe
 
 
 def channel(probe: rh.Probe, name: str) -> int:
