@@ -51,6 +51,16 @@ def mutated(mutation) -> dict:
     return d
 
 
+
+def set_at(path, value):
+    """A mutation (for `mutated`) that sets d[...][...] = value along `path` (keys and list indices)."""
+    def mutate(d):
+        node = d
+        for key in path[:-1]:
+            node = node[key]
+        node[path[-1]] = value
+    return mutate
+
 def unexcited_dict() -> dict:
     """The default rig with no unbalance, no transmission error and no mesh-stiffness fluctuation."""
     d = default_dict()

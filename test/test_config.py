@@ -9,16 +9,7 @@ from gear_rig.errors import ConfigError
 from gear_rig.model.config_load import load_config, load_yaml, parse_config
 
 from rigs import DEFAULT_RIG, config_from_dict, default_dict, mutated, single_shaft_dict, to_yaml, triangle_dict
-
-
-def _set(path, value):
-    """A mutation that sets d[...][...] = value along `path` (keys and list indices)."""
-    def mutate(d):
-        node = d
-        for key in path[:-1]:
-            node = node[key]
-        node[path[-1]] = value
-    return mutate
+from rigs import set_at as _set
 
 
 def _delete(path):

@@ -12,17 +12,9 @@ from gear_rig.model.housing.spec import LumpedHousing, ModalHousing, RigidHousin
 
 from housing_rigs import modal_dict
 from rigs import config_from_dict, default_dict, mutated, to_yaml
+from rigs import set_at as _set
 
 E = re.escape
-
-
-def _set(path, value):
-    def mutate(d):
-        node = d
-        for key in path[:-1]:
-            node = node[key]
-        node[path[-1]] = value
-    return mutate
 
 
 def _housing(**changes):
