@@ -84,7 +84,8 @@ gears:                         # mass and inertias computed from pitch diameter,
 bearings:                      # assumed (calibrated): stiff preloaded bearings at both ends of every shaft
   # each sits in the housing point of its own name (housing_point defaults to the bearing's name)
   # rolling_elements (assumed): deep-groove ball bearings of the shafts' bores (SKF catalogue geometry, normal
-  # clearance C0: 6211 on shaft1's 55 mm, 6208 on shaft2's 42.6 mm journal, 6216 on shaft3's 80 mm), for the
+  # clearance C0: 6211 on shaft1's 55 mm, 6209 (45 mm bore: the smallest 62-series bore that
+  # goes over shaft2's 42.6 mm journal; 85 mm OD, 9 x 1/2 in balls on a 65 mm pitch circle), 6216 on shaft3's 80 mm), for the
   # defect frequencies and the load zone of localized defects (docs/bearing-defects.md); the linear stiffness above
   # stays each bearing's mean stiffness
   - {name: b1a, shaft: shaft1, node: 0,  kxx_n_per_m: 3.0e9, kyy_n_per_m: 3.0e9, kzz_n_per_m: 1.67e9,
@@ -92,9 +93,9 @@ bearings:                      # assumed (calibrated): stiff preloaded bearings 
                                radial_clearance_m: 1.0e-5}}
   - {name: b1b, shaft: shaft1, node: 12, kxx_n_per_m: 3.0e9, kyy_n_per_m: 3.0e9, rolling_elements: *b6211}
   - {name: b2a, shaft: shaft2, node: 0,  kxx_n_per_m: 3.0e9, kyy_n_per_m: 3.0e9, kzz_n_per_m: 1.67e9,
-     rolling_elements: &b6208 {kind: ball, count: 9, element_diameter_m: 0.0127, pitch_diameter_m: 0.060,
+     rolling_elements: &b6209 {kind: ball, count: 9, element_diameter_m: 0.0127, pitch_diameter_m: 0.065,
                                radial_clearance_m: 7.0e-6}}
-  - {name: b2b, shaft: shaft2, node: 12, kxx_n_per_m: 3.0e9, kyy_n_per_m: 3.0e9, rolling_elements: *b6208}
+  - {name: b2b, shaft: shaft2, node: 12, kxx_n_per_m: 3.0e9, kyy_n_per_m: 3.0e9, rolling_elements: *b6209}
   - {name: b3a, shaft: shaft3, node: 0,  kxx_n_per_m: 3.0e9, kyy_n_per_m: 3.0e9, kzz_n_per_m: 1.67e9,
      rolling_elements: &b6216 {kind: ball, count: 10, element_diameter_m: 0.01905, pitch_diameter_m: 0.110,
                                radial_clearance_m: 1.2e-5}}

@@ -26,8 +26,8 @@ from rigs import bearing, config_from_dict, default_dict, single_shaft_dict
 PROPOSED = {
     "shaft1": {"kind": "ball", "count": 10, "element_diameter_m": 0.014288, "pitch_diameter_m": 0.0775,
                "radial_clearance_m": 1.0e-5},                                       # 6211 on the 55 mm shaft
-    "shaft2": {"kind": "ball", "count": 9, "element_diameter_m": 0.0127, "pitch_diameter_m": 0.060,
-               "radial_clearance_m": 7.0e-6},                                       # 6208 on the 42.6 mm shaft
+    "shaft2": {"kind": "ball", "count": 9, "element_diameter_m": 0.0127, "pitch_diameter_m": 0.065,
+               "radial_clearance_m": 7.0e-6},                                       # 6209 on the 42.6 mm shaft
     "shaft3": {"kind": "ball", "count": 10, "element_diameter_m": 0.01905, "pitch_diameter_m": 0.110,
                "radial_clearance_m": 1.2e-5},                                       # 6216 on the 80 mm shaft
 }
@@ -71,11 +71,32 @@ def test_the_proposed_default_rig_geometry_is_valid_and_gives_its_documented_fre
     cfg = config_from_dict(d)
     f = {b.shaft: defect_frequencies(b.rolling_elements) for b in cfg.bearings}
     # the table of docs/bearing-defects.md (orders of the shaft rate)
-    expected = {"shaft1": (0.4078, 4.0782, 5.9218, 2.6199), "shaft2": (0.3942, 3.5475, 5.4525, 2.2564),
+    expected = {"shaft1": (0.4078, 4.0782, 5.9218, 2.6199), "shaft2": (0.4023, 3.6208, 5.3792, 2.4614),
                 "shaft3": (0.4134, 4.1341, 5.8659, 2.8005)}
     for shaft, (ftf, bpfo, bpfi, bsf) in expected.items():
         assert (f[shaft].ftf, f[shaft].bpfo, f[shaft].bpfi, f[shaft].bsf) == pytest.approx((ftf, bpfo, bpfi, bsf),
                                                                                            abs=1e-4)
+
+
+# Catalogue boundary dimensions (bore d, outside diameter D, m) of the 62-series deep-groove ball bearings, keyed by
+# (element count, element diameter, pitch diameter): SKF's general catalogue, the pitch diameter taken as (d + D) / 2
+CATALOGUE_62 = {(10, 0.014288, 0.0775): ("6211", 0.055, 0.100), (9, 0.0127, 0.065): ("6209", 0.045, 0.085),
+                (10, 0.01905, 0.110): ("6216", 0.080, 0.140)}
+
+
+def test_the_default_rigs_bearings_are_catalogue_bearings_that_go_over_their_journals():
+    """Every bearing of the default rig is a 62-series bearing of the catalogue (pitch circle half-way between bore
+    and outside diameter) whose bore is the smallest of the series that goes over its shaft's journal (the bores
+    step by 5 mm): shaft2's 42.6 mm takes a 6209 (45 mm), not a 6208 (40 mm)."""
+    cfg = config_from_dict(default_dict())
+    for b in cfg.bearings:
+        g = b.rolling_elements
+        key = (g.n_elements, g.element_diameter_m, g.pitch_diameter_m)
+        assert key in CATALOGUE_62, (b.name, key)
+        _, bore, outside = CATALOGUE_62[key]
+        assert g.pitch_diameter_m == pytest.approx(0.5 * (bore + outside), rel=1e-12)
+        journal = cfg.shaft(b.shaft).segments[0].outer_diameter_m
+        assert bore >= journal and bore - 0.005 < journal, (b.name, bore, journal)
 
 
 def _with(**changes):

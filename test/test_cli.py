@@ -122,3 +122,15 @@ def test_response_of_a_rotor_without_gears_reports_its_resonance(tmp_path):
     text = gear_rig("response", str(path), "--excitation", "unbalance", "--rpm", str(0.5 * f1_rpm),
                     str(1.5 * f1_rpm), "101").stdout
     assert "peak disk x, y at" in text and "-> mode 1" in text
+
+
+def test_modal_of_an_undamped_rig_prints_zero_damping_not_minus_zero(tmp_path):
+    """An undamped rotor's modes have zeta = 0 exactly: the eigen-solve's round-off (|zeta| ~ 1e-13, of either sign)
+    neither prints as -0.0000 nor reaches the JSON."""
+    path = tmp_path / "undamped.yaml"
+    path.write_text(to_yaml(single_shaft_dict(bearings=[bearing("a", 0, 1e8), bearing("b", 20, 1e8)])))
+    for method in ("reduced", "full"):
+        text = gear_rig("modal", str(path), "--speed-rpm", "3000", "--method", method).stdout
+        assert "-0.0000" not in text and " 0.0000 " in text
+        out = json.loads(gear_rig("modal", str(path), "--speed-rpm", "3000", "--method", method, "--json").stdout)
+        assert all(m["damping_ratio"] == 0.0 for m in out["modes"])

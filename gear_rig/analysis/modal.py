@@ -27,6 +27,7 @@ from gear_rig.model.assembly import Model
 from gear_rig.model.rigid import rigid_body_modes, undamped_modes
 
 _MAX_ZETA = 0.995
+_ZETA_RESOLUTION = 1e-9   # |zeta| below this is the eigen-solve's round-off (measured 1e-16 .. 4e-13 undamped): zero
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,10 @@ class ModalResult:
 
     @property
     def damping_ratios(self) -> np.ndarray:
-        return -self.eigenvalues.real / np.abs(self.eigenvalues)
+        """zeta = -Re(s) / |s|; an undamped mode's round-off (|zeta| < 1e-9, never a physical ratio) is exactly 0,
+        so that it never prints as -0.0000."""
+        zeta = -self.eigenvalues.real / np.abs(self.eigenvalues)
+        return np.where(np.abs(zeta) < _ZETA_RESOLUTION, 0.0, zeta)
 
 
 def undamped_basis(model: Model, n_modes: int | None = None) -> UndampedBasis:
