@@ -1,5 +1,6 @@
 """Assembled matrices of the default rig: structure, mass, gear-train ratios, Rayleigh damping (item 8)."""
 
+import dataclasses
 import math
 import re
 
@@ -147,7 +148,8 @@ def test_rayleigh_damping_gives_the_closed_form_ratios():
     # the coefficients are the equal-ratio fit at the first two elastic modes
     assert beta == pytest.approx(2 * zeta / (w[0] + w[1]), rel=1e-9)
     assert alpha == pytest.approx(w[0] * w[1] * beta, rel=1e-9)
-    np.testing.assert_allclose(model.C, alpha * model.M + beta * model.K, rtol=0,
+    MN = model.M @ basis.shapes[:, :basis.rigid_body_modes]     # alpha M without its rigid-body part (item 7)
+    np.testing.assert_allclose(model.C, alpha * (model.M - MN @ MN.T) + beta * model.K, rtol=0,
                                atol=1e-12 * np.max(np.abs(model.C)))
     result = modal_analysis(model, 0.0, n_modes=10, method="full")
     np.testing.assert_allclose(result.damping_ratios, alpha / (2 * w) + beta * w / 2, rtol=1e-6)
@@ -204,3 +206,38 @@ def test_rayleigh_modes_beyond_the_elastic_modes_are_refused():
     d["damping"] = {"damping_ratio": 0.02, "modes": [1, 40]}
     with pytest.raises(ConfigError, match=re.escape("damping.modes [1, 40]: the rig has only")):
         assemble(config_from_dict(d))
+
+
+RIGS_OF_EVERY_KIND = {
+    "default (housing, ideal drive)": DEFAULT_RIG,
+    "grounded, linear meshes": DEFAULT_RIG.parent.parent / "test" / "data" / "three_shaft_rig_d325442.yaml",
+    "spur pair (grounded, ideal drive)": DEFAULT_RIG.parent / "spur_pair_rig.yaml",
+    "motor drive": DEFAULT_RIG.parent / "motor_rig.yaml",
+}
+
+
+@pytest.mark.parametrize("path", RIGS_OF_EVERY_KIND.values(), ids=RIGS_OF_EVERY_KIND.keys())
+def test_rayleigh_alpha_damps_the_vibration_and_not_the_free_rigid_rotation(path):
+    """Issue 20 item 7: the train's free rotation (a rigid-body mode: a motion, not a vibration) has no damping,
+    phi_r^T C phi_r = 0 to round-off, on every drive kind (alpha M on it would be a viscous torque to ground,
+    253 1/s on the default rig). The elastic modes keep the closed-form Rayleigh damping: phi_i^T (C - C_discrete)
+    phi_j = (alpha + beta w_i^2) delta_ij, C_discrete the same rig's dampers alone (its Rayleigh damping off), for the
+    rigs without a housing (whose alpha acts on the shaft part relative to the housing)."""
+    from gear_rig.model.rigid import elastic_modes, rigid_body_modes, train_rotation
+    model = assemble(load_config(path))
+    assert model.rayleigh_alpha_per_s > 100.0
+    u = train_rotation(model)
+    scale = np.abs(model.C).max() * np.abs(u).max()
+    assert np.abs(model.C @ u).max() < 1e-12 * scale
+    N = rigid_body_modes(model)
+    assert np.abs(N.T @ model.C @ N).max() < 1e-12 * model.rayleigh_alpha_per_s
+    if model.housing is not None or model.drive_couplings:
+        return
+    cfg = load_config(path)
+    bare = assemble(dataclasses.replace(cfg, damping=dataclasses.replace(cfg.damping, damping_ratio=None,
+                                                                        alpha_per_s=None, beta_s=None)))
+    assert bare.rayleigh_alpha_per_s == 0.0 and bare.rayleigh_beta_s == 0.0
+    w2, phi = elastic_modes(model, 20)
+    got = phi.T @ (model.C - bare.C) @ phi
+    want = np.diag(model.rayleigh_alpha_per_s + model.rayleigh_beta_s * w2)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * np.abs(want).max())

@@ -156,8 +156,8 @@ def test_rayleigh_damps_the_gearbox_as_before_and_not_the_drive_or_the_rigid_rot
     assert N.shape[1] == 1
     scale = np.abs(model.C).max() * np.abs(N).max()
     assert np.abs(model.C @ N).max() < 1e-10 * scale                   # the train's rigid rotation is undamped
-    N0 = rigid_body_modes(ideal)                                        # (the ideal twin's is damped by alpha,
-    assert float(N0[:, 0] @ ideal.C @ N0[:, 0]) == pytest.approx(ideal.rayleigh_alpha_per_s, rel=1e-9)  # unused)
+    N0 = rigid_body_modes(ideal)                                        # nor the ideal twin's (issue 20 item 7)
+    assert abs(float(N0[:, 0] @ ideal.C @ N0[:, 0])) < 1e-12 * ideal.rayleigh_alpha_per_s
 
 
 # --- closed forms ------------------------------------------------------------------------------------------------

@@ -10,7 +10,7 @@ rotations included, so tilt stiffness couples too), adding L^T k L and L^T c L w
 M, K, C (bodies, springs, mounts; or the modal I, diag(w^2), diag(2 zeta w)) fill its block. Rayleigh damping
 acts on the shaft part only (shafts, gears, meshes, bearings); the housing carries its own damping. Its meaning is
 kept: beta K_s damps the same strains as before (a bearing's now relative to the housing), and alpha damps the
-shafts' velocity relative to the housing (`_relative_mass`), not their velocity in space, so a rotor riding on the
+shafts' velocity relative to the housing (`_vibration_mass`), not their velocity in space, so a rotor riding on the
 housing's mounts is not damped as if by dampers to ground. damping.modes counts the elastic modes of the rig with
 its housing rigid, so a rig's alpha and beta do not change with its housing. Gyroscopic terms are the shafts' only.
 
@@ -27,10 +27,15 @@ exactly as for `kind: ideal`; then each drive DOF adds its inertia J to M and it
 C, with e = unit(drive DOF) - unit(theta_z of the node it is coupled to); it has no gyroscopic term. Rayleigh damping
 stays the gearbox's damping model: alpha and beta are those of the ideal twin (the same rig with `kind: ideal`; the
 fit at damping.modes never sees the drive's low modes), beta K is the gearbox's K (the couplings are damped by their
-own c), and alpha acts on the gearbox's vibration only: not on the drive inertias and not on the train's rigid-body
-rotation (`_vibration_mass`). Without that, alpha (~250 1/s on the default rig, fitted at 0.8 and 1.3 kHz) would damp
-a 100 Hz drive mode at ~20 % of critical and drag the rigid rotation, which the speed controller turns, with a
-viscous torque alpha J Omega. For `kind: ideal` nothing changes, bit for bit.
+own c).
+
+Alpha acts on the gearbox's vibration only, for every drive kind: not on the drive inertias and not on the rigid-body
+modes of the grounded rig (the train's free rotation; `_vibration_mass`). A rigid-body mode is a motion, not a
+vibration: alpha M on it would be a viscous damper to ground (a drag torque alpha J Omega on the train's rotation,
+which the speed controller or the ideal drive turns; ~250 1/s on the default rig, fitted at 0.8 and 1.3 kHz, would
+also damp a 100 Hz drive mode at ~20 % of critical). On every elastic mode (M-orthogonal to the rigid ones) it acts
+exactly as alpha M (or, with a housing, alpha times the relative mass) did, so modal damping ratios do not change;
+only the rigid-body modes lose their damping (phi_r^T C phi_r = 0; issue 20).
 """
 
 from __future__ import annotations
@@ -64,10 +69,10 @@ class Model:
     """Assembled linear model (SI). Arrays are indexed by global DOF (see `dofs`).
 
     mesh_vectors[k] is mesh k's line-of-action vector in global DOFs (p_k = mesh_vectors[k] @ q);
-    C = alpha M + beta K + C_discrete (bearing and mesh dampers), alpha and beta on the shaft part only when the
-    rig has a housing (`housing`: its matrices and points, None for a rigid housing; see the module doc).
-    drive_couplings: the drive's DOFs (motor, load) and their couplings, in DOF order; () for an ideal drive. With a
-    motor drive, alpha acts on the gearbox's vibration only (see the module doc).
+    C = alpha M_v + beta K + C_discrete (bearing and mesh dampers), alpha and beta on the shaft part only when the
+    rig has a housing (`housing`: its matrices and points, None for a rigid housing; see the module doc), M_v the
+    mass of the gearbox's vibration (no rigid-body modes, no drive inertias, relative to the housing; module doc).
+    drive_couplings: the drive's DOFs (motor, load) and their couplings, in DOF order; () for an ideal drive.
     """
 
     config: RigConfig
@@ -261,11 +266,16 @@ def _rayleigh(cfg: RigConfig, train: GearTrain, grounded) -> tuple[float, float]
 
 
 def _vibration_mass(M: np.ndarray, K: np.ndarray, dofs: DofMap, rigid: np.ndarray) -> np.ndarray:
-    """The mass matrix of alpha for a motor drive (over the gearbox DOFs of `dofs`, shafts then housing): the shafts'
-    mass acting on their velocity relative to the housing (`_relative_mass`; the velocity itself without a housing)
-    less its part along the rigid-body modes `rigid` (the grounded rig's, M-orthonormal over the shaft DOFs):
-    E^T (M_ss - M_ss N N^T M_ss) E. On every elastic mode of the gearbox (M-orthogonal to N) it acts as alpha M did;
-    on the train's rigid rotation, which a motor drive makes a free motion under the controller, it does nothing."""
+    """The mass matrix of alpha (over the gearbox DOFs of `dofs`, shafts then housing): the shafts' mass acting on
+    their velocity relative to the housing, less its part along the rigid-body modes `rigid` (the grounded rig's,
+    M-orthonormal over the shaft DOFs): E^T (M_ss - M_ss N N^T M_ss) E (without a housing E = I).
+
+    E q' = q_s' - A q_h', where q_s = A q_h is how the shafts follow a housing motion statically (K_ss A = -K_sh: the
+    constraint modes of Craig & Bampton 1968, with the shaft part as the substructure and the housing DOFs as its
+    interface). A is the solution M-orthogonal to N (K_ss's null space), so the term never couples those modes to the
+    rest. With this, alpha damps the shafts' vibration on the housing and not a rotor riding rigidly on the housing's
+    mounts (which a damper to ground would). On every elastic mode of the gearbox (M-orthogonal to N) it acts as
+    alpha M did; on the rigid-body modes (the train's free rotation, which the drive turns) it does nothing."""
     s = np.arange(dofs.n_shaft_dof)
     Mss = M[np.ix_(s, s)]
     MN = Mss @ rigid
@@ -277,27 +287,13 @@ def _vibration_mass(M: np.ndarray, K: np.ndarray, dofs: DofMap, rigid: np.ndarra
 
 def _housing_follow(M: np.ndarray, K: np.ndarray, dofs: DofMap, rigid: np.ndarray) -> np.ndarray:
     """A (n_shaft_dof x n_housing_dof): q_s = A q_h is how the shafts follow a housing motion statically, M-orthogonal
-    to the grounded rig's rigid-body modes `rigid` (see `_relative_mass`)."""
+    to the grounded rig's rigid-body modes `rigid` (see `_vibration_mass`)."""
     n_s = dofs.n_shaft_dof
     s, h = np.arange(n_s), dofs.housing_dofs()
     Kss, Mss = K[np.ix_(s, s)], M[np.ix_(s, s)]
     MN = Mss @ rigid
     scale = float(np.max(np.diag(Kss)) / np.max(np.diag(Mss)))
     return np.linalg.solve(Kss + scale * (MN @ MN.T), -K[np.ix_(s, h)])
-
-
-def _relative_mass(M: np.ndarray, K: np.ndarray, dofs: DofMap, rigid: np.ndarray) -> np.ndarray:
-    """E^T M_ss E (n_dof x n_dof): the shafts' mass matrix acting on their velocity relative to the housing,
-    E q' = q_s' - A q_h', where q_s = A q_h is how the shafts follow a housing motion statically (K_ss A = -K_sh: the
-    constraint modes of Craig & Bampton 1968, with the shaft part as the substructure and the housing DOFs as its
-    interface). A is the solution M-orthogonal to the grounded rig's rigid-body modes `rigid` (K_ss's null space),
-    so the term never couples those modes to the rest. With this, alpha damps the shafts' vibration on the housing
-    and not a rotor riding rigidly on the housing's mounts (which a damper to ground would)."""
-    n_s = dofs.n_shaft_dof
-    s = np.arange(n_s)
-    Mss = M[np.ix_(s, s)]
-    E = np.hstack([np.eye(n_s), -_housing_follow(M, K, dofs, rigid)])
-    return E.T @ Mss @ E
 
 
 def assemble(cfg: RigConfig) -> Model:
@@ -315,12 +311,8 @@ def assemble(cfg: RigConfig) -> Model:
 
     alpha, beta = _rayleigh(cfg, train, grounded)
     couplings = drive_couplings(cfg)
-    if couplings:   # alpha on the gearbox's vibration only (module doc)
-        C = C + alpha * _vibration_mass(M, K, dofs, rigid_body_modes(grounded())) + beta * K
-    elif housing is None:
-        C = C + alpha * M + beta * K
-    else:   # Rayleigh damping of the shaft part, then the housing's own matrices
-        C = C + alpha * _relative_mass(M, K, dofs, rigid_body_modes(grounded())) + beta * K
+    # Rayleigh damping of the shaft part, alpha on the gearbox's vibration only (module doc); then the housing's own
+    C = C + alpha * _vibration_mass(M, K, dofs, rigid_body_modes(grounded())) + beta * K if alpha else C + beta * K
     if housing is not None:
         block = np.ix_(dofs.housing_dofs(), dofs.housing_dofs())
         M[block] += housing.M
