@@ -90,7 +90,7 @@ def test_load_path_and_mean_forces(model):
     for m, f in zip(model.train.meshes, f0, strict=True):
         gj = model.config.gear(m.driven_gear)
         torque = 50.0 * abs(model.train.speed_ratio["shaft3"] / model.train.speed_ratio[gj.shaft])
-        assert f * m.base_radius_driven_m * math.cos(m.helix_rad) == pytest.approx(torque)
+        assert f * m.base_radius_driven_m * math.cos(m.line_of_action_helix_rad) == pytest.approx(torque)
 
 
 def test_mesh_input_matrix_columns(model):

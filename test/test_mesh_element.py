@@ -132,8 +132,8 @@ def test_free_pair_in_torsion_benchmark_6(sign, azimuth_deg, helix_deg, element)
     j1, j2 = 2.3e-4, 3.7e-3
     a = mesh_vector(mesh)
     a_t = a[[TZ_I, TZ_J]]
-    beta = mesh.helix_rad
-    # the seed's convention: a_t = r_b cos(beta) (times sgn)
+    beta = mesh.line_of_action_helix_rad
+    # a_t = r_b cos(b) (times sgn): b = beta_b (consistent, the flank normal) or the seed's beta (paper)
     np.testing.assert_allclose(np.abs(a_t), [mesh.base_radius_driving_m * math.cos(beta),
                                              mesh.base_radius_driven_m * math.cos(beta)], rtol=1e-12)
     K = mesh_stiffness(mesh)[np.ix_([TZ_I, TZ_J], [TZ_I, TZ_J])]
@@ -264,14 +264,24 @@ def test_paper_element_reports_c_sin_alpha_t_sin_beta_per_radian_of_common_tilt(
         assert abs(a @ _rigid_motion(centre, mesh.azimuth_rad, *_unit(kind, axis))) < 1e-12
 
 
-def test_consistent_and_paper_differ_only_in_the_tilt_terms():
+def test_consistent_and_paper_differ_in_the_helix_angle_and_the_tilt_terms():
+    """The consistent element is the seed's eq. 17 with the base helix angle beta_b in place of beta in its
+    translations and torsion (the flank normal; issue 20 item 4), and its own tilt lever arms."""
     for sign, azimuth_deg, helix_deg in RIGID_CASES:
-        c = mesh_vector(_pair(sign, azimuth_deg, helix_deg, element="consistent")[0])
+        mesh = _pair(sign, azimuth_deg, helix_deg, element="consistent")[0]
+        c = mesh_vector(mesh)
         p = mesh_vector(_pair(sign, azimuth_deg, helix_deg, element="paper")[0])
+        p_b = line_of_action(mesh.base_helix_rad, mesh.psi_rad, sign, mesh.base_radius_driving_m,
+                             mesh.base_radius_driven_m)
         same = [X_I, Y_I, Z_I, TZ_I, X_J, Y_J, Z_J, TZ_J]
-        np.testing.assert_allclose(c[same], p[same], rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(c[same], p_b[same], rtol=1e-12, atol=1e-15)
+        assert math.tan(abs(mesh.base_helix_rad)) == pytest.approx(math.tan(math.radians(abs(helix_deg)))
+                                                                   * math.cos(mesh.transverse_pressure_angle_rad))
         if helix_deg:
+            assert np.max(np.abs(c[same] - p[same])) > 1e-3
             assert np.max(np.abs(c[[TX_I, TY_I, TX_J, TY_J]] - p[[TX_I, TY_I, TX_J, TY_J]])) > 1e-4
+        else:
+            np.testing.assert_allclose(c[same], p[same], rtol=1e-12, atol=1e-15)
 
 
 @pytest.mark.parametrize("direction", ["ccw", "cw"])
@@ -396,3 +406,38 @@ def test_the_hand_matters_only_off_mid_span_and_only_to_the_consistent_element(g
         assert gap > 10.0
     else:
         assert gap < 1e-6 * np.max(spectra[0])
+
+
+@pytest.mark.parametrize("element", ELEMENTS)
+def test_static_axial_thrust_is_the_textbook_ft_tan_beta(element):
+    """Issue 20 item 4. A load torque T on the default rig's output (the input shaft held at its drive node) loads
+    each mesh; the axial thrust on each driven gear equals the textbook F_t tan(beta) = (T_gear / r_p) tan(beta)
+    = (T_gear / r_b) tan(beta_b) (the flank normal of an involute helicoid is inclined at beta_b) for the default
+    element: 396.5 N on gear2 at 200 N m. The seed's `paper` element (eq. 17 with beta) gives (T_gear / r_b) tan(beta),
+    1 / cos(alpha_t) = 7.2 % more (425 N). The mesh forces equal `mean_mesh_forces_n`, the frequency domain's F0."""
+    from gear_rig.model.excitation import load_shaft, mean_mesh_forces_n
+    d = mutated(lambda d: [m.update(element=element) for m in d["meshes"]])
+    model = assemble(config_from_dict(d))
+    torque = 200.0
+    ratio = model.train.speed_ratio
+    out = load_shaft(model)
+    free = np.setdiff1d(np.arange(model.n_dof), [model.dofs.index(model.config.drive.shaft, 0, "theta_z")])
+    f = np.zeros(model.n_dof)
+    body = next(g for g in model.config.gears if g.shaft == out)
+    f[model.gear_dofs(body.name)[5]] = -math.copysign(torque, ratio[out])     # the load resists the rotation
+    x = np.zeros(model.n_dof)
+    x[free] = np.linalg.solve(model.K[np.ix_(free, free)], f[free])
+    forces = [m.stiffness_n_per_m * model.mesh_vectors[k] @ x for k, m in enumerate(model.train.meshes)]
+    np.testing.assert_allclose(forces, mean_mesh_forces_n(model, torque), rtol=1e-7)
+    thrusts = []
+    for k, m in enumerate(model.train.meshes):
+        gear = model.config.gear(m.driven_gear)
+        carried = torque * abs(ratio[out] / ratio[gear.shaft])          # lossless: T_s |Omega_s| = T |Omega_out|
+        axial = abs(model.mesh_vectors[k, model.gear_dofs(gear.name)[2]] * forces[k])
+        beta, alpha_t = gear.helix_angle_rad, gear.transverse_pressure_angle_rad
+        textbook = carried / gear.pitch_radius_m * math.tan(beta)
+        assert carried / gear.base_radius_m * math.tan(m.base_helix_rad) == pytest.approx(textbook, rel=1e-12)
+        expected = textbook if element == "consistent" else textbook / math.cos(alpha_t)
+        assert axial == pytest.approx(expected, rel=1e-7), (m.name, axial, textbook)
+        thrusts.append(axial)
+    assert thrusts[0] == pytest.approx(396.5 if element == "consistent" else 425.0, abs=0.5)

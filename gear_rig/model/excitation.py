@@ -32,7 +32,8 @@ with Bk[:, k] = k_k a_k and Bc[:, k] = c_k a_k (`mesh_input_matrices`). delta_k 
   parametric force -a (k(t) - k0) p0 written as a displacement through Bk only: it has NO damping path, so
   delta_dot returned by `mesh_displacement_signals` excludes it (the tooth force above stays exact to first
   order: F_k = k0 p_dyn + c p_dyn' + (k(t) - k0) p0 - k0 delta_geo - c delta_geo').
-F0 = torque on the driven gear's shaft / (driven gear's base radius x cos beta); the load torque acts on
+F0 = torque on the driven gear's shaft / its torsional lever arm in the mesh vector, r_b cos(b) (b = beta_b for the
+consistent element, beta for `paper`: gear_rig.model.elements.mesh); the load torque acts on
 `load_shaft`, and a mesh carries torque only when its driven shaft lies on the path from input to load shaft
 (torque ratio from the speed ratios: lossless gears, T_s |Omega_s| = T_load |Omega_load|).
 
@@ -185,7 +186,8 @@ def mesh_excitations(model: Model) -> tuple[MeshExcitation, ...]:
         gi, gj = cfg.gear(m.driving_gear), cfg.gear(m.driven_gear)
         mesh_cfg = cfg.meshes[m.index]
         carries = gi.shaft in path and gj.shaft in path
-        f_per_t = r_load / abs(ratio[gj.shaft]) / (m.base_radius_driven_m * math.cos(m.helix_rad)) if carries else 0.0
+        lever = abs(float(model.mesh_vectors[k, model.gear_dofs(gj.name)[5]]))    # r_b cos(b): the element's arm
+        f_per_t = r_load / abs(ratio[gj.shaft]) / lever if carries else 0.0
         ecc = []
         for g in (gi, gj):
             if g.eccentricity_m > 0:

@@ -22,8 +22,8 @@ _RATIO_TOL = 1e-9
 class ResolvedMesh:
     """One mesh with its driving gear i and driven gear j resolved (seed's notation).
 
-    helix_rad is the seed's beta_ij (> 0 when gear i is left-handed), azimuth_rad its alpha_ij
-    (centre line from gear i to gear j, counter-clockwise from x), sign its sgn (+1 when gear i turns
+    helix_rad is the seed's beta_ij (> 0 when gear i is left-handed; the reference helix angle), azimuth_rad its
+    alpha_ij (centre line from gear i to gear j, counter-clockwise from x), sign its sgn (+1 when gear i turns
     counter-clockwise), psi_rad its psi_ij (eq. 3). Radii are transverse base radii. `element` is the mesh
     element, 'consistent' or 'paper' (`gear_rig.model.elements.mesh`).
     """
@@ -42,6 +42,18 @@ class ResolvedMesh:
     damping_n_s_per_m: float
     driving_teeth: int
     element: str = "consistent"
+
+    @property
+    def base_helix_rad(self) -> float:
+        """The signed base helix angle beta_b, tan(beta_b) = tan(beta) cos(alpha_t): the inclination of the flank
+        normal of an involute helicoid to the transverse plane (the line of action of the tooth force)."""
+        return math.atan(math.tan(self.helix_rad) * math.cos(self.transverse_pressure_angle_rad))
+
+    @property
+    def line_of_action_helix_rad(self) -> float:
+        """The helix angle the element's line of action is inclined at: beta_b for the `consistent` element (the
+        flank normal), the seed's reference beta for `paper` (its eq. 17 as printed)."""
+        return self.helix_rad if self.element == "paper" else self.base_helix_rad
 
     @property
     def psi_rad(self) -> float:

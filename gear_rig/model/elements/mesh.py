@@ -9,18 +9,26 @@ circles (with pitch radii a rigid rotation of the whole pair about a gear centre
 Geometry. Gear i's centre O_i, gear j's O_j = O_i + C e_c, with e_c = (cos alpha, sin alpha, 0) the centre
 line (the seed's alpha_ij) and C = r_pi + r_pj. The two gears' mid-planes coincide (meshing gears' must; the
 shaft nodes' own z coordinates play no part). The line-of-action direction (unit, the seed's eq. 17) is
-  n = (-sin psi cos beta, cos psi cos beta, sgn sin beta),
-psi the seed's eq. 3 (alpha - alpha_t for sgn = +1, alpha + alpha_t - pi for sgn = -1), beta the signed helix
-angle (> 0 when gear i is left-handed), alpha_t the transverse pressure angle, sgn gear i's rotation sign.
+  n = (-sin psi cos b, cos psi cos b, sgn sin b),
+psi the seed's eq. 3 (alpha - alpha_t for sgn = +1, alpha + alpha_t - pi for sgn = -1), alpha_t the transverse
+pressure angle, sgn gear i's rotation sign, and b a signed helix angle (> 0 when gear i is left-handed):
+- the consistent element takes the BASE helix angle b = beta_b, tan(beta_b) = tan(beta) cos(alpha_t): the tooth
+  force acts along the normal of the flanks in contact, and the normal of an involute helicoid makes the angle
+  beta_b with the transverse plane (its contact lines lie on the plane of action, inclined at beta_b; e.g. Litvin &
+  Fuentes, Gear Geometry and Applied Theory, 2004, ch. 15; ISO 21771). So the axial thrust is
+  F_n sin(beta_b) = F_t,b tan(beta_b) = F_t tan(beta), F_t,b = T / r_b the transverse force at the base circle and
+  F_t = T / r_p the one at the pitch circle (the textbook thrust), and the torque is F_n r_b cos(beta_b);
+- the `paper` element keeps the seed's reference helix angle b = beta (its eq. 17 as printed), whose thrust is
+  F_t,b tan(beta), 1 / cos(alpha_t) too high (7.2 % at 20 deg: 425 N against 397 N on mesh12 at 200 N m).
 
 Consistent element (`element: consistent`, the default). The tooth contact is taken at ONE point, the pitch
 point P = O_i + r_pi e_c = O_j - r_pj e_c, which lies on the line of action (r_p = r_b / cos alpha_t, the
 pitch radius of the standard centre distance). Each gear's displacement at P is u(P) = u + theta x r_P,
 r_Pi = r_pi e_c, r_Pj = -r_pj e_c, and
   p = n . (u_i(P) - u_j(P))  =>  a_i = [n, r_Pi x n],  a_j = [-n, -(r_Pj x n)] = [-n, r_pj e_c x n],
-  e_c x n = (sgn sin beta sin alpha, -sgn sin beta cos alpha, sgn cos beta cos alpha_t)
-(cos(alpha - psi) = sgn cos alpha_t). So the torsional lever arms are the seed's sgn r_b cos beta and the
-translations are the seed's; only the tilt lever arms change, to sgn r_p sin beta (sin alpha, -cos alpha).
+  e_c x n = (sgn sin b sin alpha, -sgn sin b cos alpha, sgn cos b cos alpha_t)
+(cos(alpha - psi) = sgn cos alpha_t). So the torsional lever arms are sgn r_b cos b and the translations are the
+seed's with b; the tilt lever arms are sgn r_p sin b (sin alpha, -cos alpha).
 Any rigid motion of the pair, u(x) = v + w x (x - x0) and theta = w for both bodies, gives u_i(P) = u_j(P),
 so p = 0 exactly: all three translations and all three rotations.
 (Moving the point along n changes nothing, since n . (w x n) = 0; moving it across the face along the
@@ -70,7 +78,8 @@ def direction(helix_rad: float, psi_rad: float, sign: int) -> np.ndarray:
 def consistent_line_of_action(helix_rad: float, psi_rad: float, sign: int, azimuth_rad: float,
                               transverse_pressure_angle_rad: float, base_radius_i_m: float,
                               base_radius_j_m: float) -> np.ndarray:
-    """The vector a with both gears' lever arms at the pitch point (the `consistent` element)."""
+    """The vector a with both gears' lever arms at the pitch point (the `consistent` element); helix_rad is the angle
+    of the line of action, the base helix angle for that element (`mesh_vector` passes it)."""
     n = direction(helix_rad, psi_rad, sign)
     e_c = np.array([math.cos(azimuth_rad), math.sin(azimuth_rad), 0.0])
     cos_t = math.cos(transverse_pressure_angle_rad)
@@ -80,12 +89,13 @@ def consistent_line_of_action(helix_rad: float, psi_rad: float, sign: int, azimu
 
 
 def mesh_vector(mesh: ResolvedMesh) -> np.ndarray:
-    """The mesh's line-of-action vector a (p = a . X) for its element, `consistent` or `paper`."""
+    """The mesh's line-of-action vector a (p = a . X) for its element: `consistent` (base helix angle, lever arms at
+    the pitch point) or `paper` (the seed's eq. 17 with the reference helix angle)."""
     if mesh.element == "paper":
         return line_of_action(mesh.helix_rad, mesh.psi_rad, mesh.sign, mesh.base_radius_driving_m,
                               mesh.base_radius_driven_m)
     if mesh.element == "consistent":
-        return consistent_line_of_action(mesh.helix_rad, mesh.psi_rad, mesh.sign, mesh.azimuth_rad,
+        return consistent_line_of_action(mesh.base_helix_rad, mesh.psi_rad, mesh.sign, mesh.azimuth_rad,
                                          mesh.transverse_pressure_angle_rad, mesh.base_radius_driving_m,
                                          mesh.base_radius_driven_m)
     raise ValueError(f"mesh {mesh.name!r}: element must be one of {', '.join(ELEMENTS)}, got {mesh.element!r}")

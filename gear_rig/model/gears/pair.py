@@ -1,13 +1,13 @@
 """The rig's gear pairs as `PairGeometry` and the potential-energy stiffness in the units of the model's mesh element.
 
-The model's mesh deflection is the seed's p = a . q: the transverse line-of-action deflection times cos(beta) (the
-seed's mesh vector projects with the reference helix angle beta), and its mesh stiffness k is along that
-direction. The tooth-stiffness modules (gear_rig.model.gears.stiffness) work in the transverse plane, so
-  k_model = k_transverse / cos^2(beta),   e_model = e_transverse cos(beta)
-(the same projection the element makes; `normal_stiffness_n_per_m` uses the base helix angle instead, the flank
-normal, which the seed's element does not). Material: the driving gear's shaft material (both gears are taken of
-one material). Gear bodies are taken as solid on their shafts for the fillet-foundation term (Sainsot et al.
-2004 with h_f at the low end of its range).
+The model's mesh deflection is the seed's p = a . q: the transverse line-of-action deflection times cos(b), b the
+helix angle of the element's line of action (the base helix angle beta_b for the consistent element, the flank
+normal; the reference beta for the seed's `paper` element), and its mesh stiffness k is along that direction. The
+tooth-stiffness modules (gear_rig.model.gears.stiffness) work in the transverse plane, so
+  k_model = k_transverse / cos^2(b),   e_model = e_transverse cos(b)
+(the projection the element makes; for the consistent element it is `normal_stiffness_n_per_m`). Material: the
+driving gear's shaft material (both gears are taken of one material). Gear bodies are taken as solid on their
+shafts for the fillet-foundation term (Sainsot et al. 2004 with h_f at the low end of its range).
 """
 
 from __future__ import annotations
@@ -48,9 +48,10 @@ def pair_of(cfg, driving: str, driven: str) -> PairGeometry:
     return _pair_cached(cfg.gear(driving), cfg.gear(driven))
 
 
-def model_units(pair: PairGeometry) -> tuple[float, float]:
-    """(stiffness factor, separation factor): k_model = f_k k_transverse, e_model = f_e e_transverse."""
-    c = math.cos(pair.helix_angle_rad)
+def model_units(pair: PairGeometry, element: str = "consistent") -> tuple[float, float]:
+    """(stiffness factor, separation factor): k_model = f_k k_transverse, e_model = f_e e_transverse, for the mesh
+    element `element` (its line of action is inclined at beta_b, or at beta for `paper`)."""
+    c = math.cos(pair.helix_angle_rad if element == "paper" else pair.base_helix_angle_rad)
     return 1.0 / (c * c), c
 
 
@@ -58,7 +59,8 @@ def mean_mesh_stiffness_of(cfg, mesh) -> float:
     """The potential-energy model's mean mesh stiffness (N/m, model units) of a rig-file mesh (gear_a as gear 1)."""
     from gear_rig.model.gears.stiffness import mean_mesh_stiffness_n_per_m
     pair = pair_of(cfg, mesh.gear_a, mesh.gear_b)
-    return model_units(pair)[0] * mean_mesh_stiffness_n_per_m(pair, material=material_of(cfg, cfg.gear(mesh.gear_a)))
+    return model_units(pair, mesh.element)[0] * mean_mesh_stiffness_n_per_m(pair, material=material_of(
+        cfg, cfg.gear(mesh.gear_a)))
 
 
 def _meshes_of(model, gear: str):
