@@ -1,12 +1,14 @@
 """Tooth-pair and mesh stiffness: single/double contact phases, ISO 6336-1, Tian's published integrals, helical
 smoothing, cracks, contact loss, separations, and convergence of slices, quadrature and tables."""
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 import scipy.integrate
 
+from gear_rig.model.config_load import load_config
 from gear_rig.model.gears.errors import FlankDeviation, draw_gear_errors, pair_deviation_m
 from gear_rig.model.gears.geometry import PairGeometry
 from gear_rig.model.gears.stiffness import (
@@ -31,6 +33,8 @@ from gear_rig.model.gears.tooth_compliance import (
     max_crack_depth_fraction,
     tooth_compliance_per_width,
 )
+
+from rigs import DEFAULT_RIG
 
 A20 = math.radians(20.0)
 SPUR = PairGeometry(20, 40, 0.003, A20, 0.0, 0.020)                       # eps_alpha = 1.635
@@ -70,6 +74,44 @@ def test_mean_mesh_stiffness_of_steel_spur_gears_is_within_10_percent_of_iso6336
     single_max = pair_stiffness_n_per_m(p, np.linspace(0, p.transverse_contact_ratio, 400)).max() / p.face_width_m
     assert mean == pytest.approx(iso.c_gamma_alpha, rel=0.10)
     assert single_max / UNIT == pytest.approx(iso.c_prime, rel=0.10)
+
+
+HELICAL_PAIRS = [(z1, z2, m, beta) for z1, z2, m in ((18, 36, 0.003), (23, 46, 0.0025), (21, 63, 0.0025),
+                                                     (30, 60, 0.002), (40, 80, 0.002)) for beta in (10.0, 20.0, 30.0)]
+
+
+@pytest.mark.parametrize("z1,z2,module,beta_deg", HELICAL_PAIRS)
+def test_mean_mesh_stiffness_of_steel_helical_gears_is_within_the_spur_band_of_iso6336(z1, z2, module, beta_deg):
+    """Issue 20 item 5: helical pairs against ISO 6336-1 c_gamma_alpha (method B: virtual teeth z / cos^3(beta), the
+    factor cos(beta), eps_alpha of the transverse section) in the band of the spur test above (10 %); with the
+    helical calibration (cos^2(beta) on every slice) the helical pair's ratio to ISO is its spur pair's within 2 %.
+    The uncorrected thin slices were 1 / cos^2(beta) high: 11-14 % at 20 deg, 31-35 % at 30 deg."""
+    p = PairGeometry(z1, z2, module, A20, math.radians(beta_deg), 0.030)
+    iso = iso6336_stiffness(p).c_gamma_alpha
+    mean = mean_mesh_stiffness_n_per_m(p) / p.face_width_m / UNIT
+    assert mean == pytest.approx(iso, rel=0.10)
+    spur = PairGeometry(z1, z2, module, A20, 0.0, 0.030)
+    spur_ratio = mean_mesh_stiffness_n_per_m(spur) / spur.face_width_m / UNIT / iso6336_stiffness(spur).c_gamma_alpha
+    assert mean / iso == pytest.approx(spur_ratio, abs=0.02)
+
+
+def test_the_default_rigs_helical_meshes_use_their_bodies_bores_and_agree_with_iso6336():
+    """The rig's gears carry their bores into the fillet-foundation term (Sainsot h_f = root radius / bore radius:
+    gear2 on shaft2's 42.6 mm has h_f = 2.73, gear4 on 80 mm 2.02; gear1's root circle, 54.95 mm, lies inside its
+    55 mm shaft: a pinion cut on its shaft). A deeper body is more compliant, so the means fall below those of
+    bodies cut on their shafts, and they stay in the ISO band of the spur test (10 %)."""
+    from gear_rig.model.gears.pair import pair_of
+    cfg = load_config(DEFAULT_RIG)
+    expected_bores = {"mesh12": (None, 0.0213), "mesh34": (0.0213, 0.040)}
+    for mesh in cfg.meshes:
+        p = pair_of(cfg, mesh.gear_a, mesh.gear_b)
+        assert (p.bore_radius_1_m, p.bore_radius_2_m) == pytest.approx(expected_bores[mesh.name])
+        iso = iso6336_stiffness(p).c_gamma_alpha
+        real = mean_mesh_stiffness_n_per_m(p) / p.face_width_m / UNIT
+        on_shaft = dataclasses.replace(p, bore_radius_1_m=None, bore_radius_2_m=None)
+        cut = mean_mesh_stiffness_n_per_m(on_shaft) / p.face_width_m / UNIT
+        assert real < 0.97 * cut
+        assert real == pytest.approx(iso, rel=0.10) and cut == pytest.approx(iso, rel=0.10)
 
 
 def test_potential_energy_terms_reproduce_the_published_integrals_of_tian_2004():

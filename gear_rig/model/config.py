@@ -96,7 +96,9 @@ class Gear(Disk):
 
     Tooth geometry (ISO 21771 / ISO 53 basic rack, as multiples of the normal module): addendum, dedendum and root
     radius coefficients, profile shift. accuracy_grade: ISO 1328-1:2013 flank tolerance class (1 finest .. 11) from
-    which the engine draws this gear's tooth errors; None = geometrically perfect teeth."""
+    which the engine draws this gear's tooth errors; None = geometrically perfect teeth. bore_diameter_m: the gear
+    body's bore (the shaft's diameter at its node unless the file gives one): its mass and the fillet-foundation term
+    of the tooth stiffness (gear_rig.model.gears.pair.body_options)."""
 
     teeth: int = 1
     normal_module_m: float = 0.0
@@ -109,6 +111,7 @@ class Gear(Disk):
     root_radius_coefficient: float = 0.38
     profile_shift: float = 0.0
     accuracy_grade: int | None = None
+    bore_diameter_m: float | None = None
 
     @property
     def transverse_pressure_angle_rad(self) -> float:

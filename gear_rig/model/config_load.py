@@ -364,7 +364,7 @@ def _gear(sec: Section, shafts: dict) -> Gear:
                           f"integer 1..11 (or omitted: perfect teeth), got {grade!r}")
     sec.finish()
     return Gear(name, shaft, node, m, ip, idm, e, phase, teeth, module, width, pressure, helix, hand, **tooth,
-                accuracy_grade=grade)
+                accuracy_grade=grade, bore_diameter_m=bore)
 
 
 def _bearing(sec: Section, shafts: dict) -> Bearing:

@@ -25,6 +25,10 @@ root) and eps_alpha where it leaves (point E: gear 1's tip circle). The distance
 tangent point) is T1A + s p_bt. For a helical pair the slice at face position w in [0, b] is at
 s - w tan(beta_b) / p_bt, so the pair touches somewhere on its face for s in [0, eps_alpha + eps_beta).
 
+Gear bodies: bore_radius_1_m, bore_radius_2_m (None = a pinion cut on its shaft, the shaft surface just under the
+teeth) set the fillet-foundation term of the tooth stiffness (gear_rig.model.gears.tooth_compliance); each must lie
+below its gear's root radius.
+
 Assumptions: rigid, exact involutes; no tip or root relief; both gears share the face width b (the common face
 width of the pair); external gears only.
 """
@@ -76,6 +80,8 @@ class PairGeometry:
     profile_shift_1: float = 0.0
     profile_shift_2: float = 0.0
     centre_distance_m: float | None = None
+    bore_radius_1_m: float | None = None
+    bore_radius_2_m: float | None = None
 
     def __post_init__(self):
         for name in ("teeth_1", "teeth_2"):
@@ -107,6 +113,11 @@ class PairGeometry:
                 raise ValueError(f"centre_distance_m {self.centre_distance_m!r} is below the zero-backlash centre "
                                  f"distance {zero_backlash:.6g} m of these teeth and shifts (the teeth would jam)")
         self._validate_teeth()
+        for gear in (1, 2):
+            bore = self.bore_radius_m(gear)
+            if bore is not None and not (math.isfinite(bore) and 0.0 < bore < self.root_radius_m(gear)):
+                raise ValueError(f"bore_radius_{gear}_m must be in (0, root radius {self.root_radius_m(gear):.6g} m) "
+                                 f"or None (cut on its shaft), got {bore!r}")
 
     # ---------------------------------------------------------------- transverse basics
     @property
@@ -140,6 +151,11 @@ class PairGeometry:
 
     def base_radius_m(self, gear: int) -> float:
         return self.pitch_radius_m(gear) * math.cos(self.transverse_pressure_angle_rad)
+
+    def bore_radius_m(self, gear: int) -> float | None:
+        """The gear body's bore radius (m), None for a pinion cut on its shaft."""
+        self._teeth(gear)
+        return self.bore_radius_1_m if gear == 1 else self.bore_radius_2_m
 
     def root_radius_m(self, gear: int) -> float:
         return self.pitch_radius_m(gear) - (self.dedendum_coefficient - self.profile_shift(gear)) * self.normal_module_m

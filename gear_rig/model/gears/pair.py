@@ -6,17 +6,17 @@ normal; the reference beta for the seed's `paper` element), and its mesh stiffne
 tooth-stiffness modules (gear_rig.model.gears.stiffness) work in the transverse plane, so
   k_model = k_transverse / cos^2(b),   e_model = e_transverse cos(b)
 (the projection the element makes; for the consistent element it is `normal_stiffness_n_per_m`). Material: the
-driving gear's shaft material (both gears are taken of one material). Gear bodies are taken as solid on their
-shafts for the fillet-foundation term (Sainsot et al. 2004 with h_f at the low end of its range).
+driving gear's shaft material (both gears are taken of one material).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 
 from gear_rig.model.gears.geometry import PairGeometry
-from gear_rig.model.gears.tooth_compliance import Material, max_crack_depth_fraction
+from gear_rig.model.gears.tooth_compliance import SAINSOT_HF_RANGE, Material, max_crack_depth_fraction
 
 
 def _geometry(gi, gj) -> PairGeometry:
@@ -24,12 +24,27 @@ def _geometry(gi, gj) -> PairGeometry:
     if any(w is None for w in widths):
         missing = [g.name for g in (gi, gj) if g.face_width_m is None]
         raise ValueError(f"the tooth stiffness needs face_width_m of {', '.join(missing)}")
-    return PairGeometry(
+    teeth = PairGeometry(
         teeth_1=gi.teeth, teeth_2=gj.teeth, normal_module_m=gi.normal_module_m,
         normal_pressure_angle_rad=gi.normal_pressure_angle_rad, helix_angle_rad=gi.helix_angle_rad,
         face_width_m=min(widths), addendum_coefficient=gi.addendum_coefficient,
         dedendum_coefficient=gi.dedendum_coefficient, root_radius_coefficient=gi.root_radius_coefficient,
         profile_shift_1=gi.profile_shift, profile_shift_2=gj.profile_shift)
+    return dataclasses.replace(teeth, bore_radius_1_m=_body_bore(teeth, 1, gi),
+                               bore_radius_2_m=_body_bore(teeth, 2, gj))
+
+
+def _body_bore(pair: PairGeometry, gear: int, g) -> float | None:
+    """The bore radius of a rig gear's body for the fillet-foundation term: None when the bore reaches the root
+    circle (a pinion cut on its shaft, e.g. the default rig's gear1: 54.95 mm root on a 55 mm shaft); a bore of 0
+    (a solid body) stands at the deepest body Sainsot et al.'s fit covers (h_f = 7)."""
+    if g.bore_diameter_m is None:
+        return None
+    rf = pair.root_radius_m(gear)
+    r = 0.5 * g.bore_diameter_m
+    if r >= rf:
+        return None
+    return max(r, rf / SAINSOT_HF_RANGE[1])
 
 
 def material_of(cfg, gear) -> Material:

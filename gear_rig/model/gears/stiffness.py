@@ -15,6 +15,17 @@ slices through the tooth). All quantities are in the transverse plane: the stiff
 line-of-action force per transverse line-of-action deflection. `normal_stiffness_n_per_m` converts to the normal
 of the flank (k_n = k / cos^2(beta_b), the slices deforming in the transverse plane).
 
+Helical calibration (`helical_calibration`, a CALIBRATION against ISO 6336-1, not a derivation): every slice's
+stiffness is multiplied by cos^2(beta). The transverse thin-slice model treats each slice as a spur tooth of the
+transverse profile (module m_n / cos(beta)) and leaves out what a helical tooth has beyond it (the normal section
+that carries the load, the inclined contact lines, the coupling of the slices); uncorrected its mean over a mesh
+cycle stayed at about the spur pair's value while ISO 6336-1's c_gamma_alpha falls with the helix angle, and the
+ratio of the two followed 1 / cos^2(beta) within +-2 % over 10-30 deg and 18-40 pinion teeth (mesh12 of the default
+rig: 20.31 against ISO's 17.89 N/(mm um), 1.135 = 1 / cos^2(20 deg) x 1.002). With the factor, helical pairs agree
+with ISO within the band spur pairs do (test_gear_stiffness, docs/mesh-physics.md). Spur pairs are unchanged
+(cos 0 = 1). The factor is uniform along the path, so the shape of k(s) (what the engine uses, scaled to the rig's
+mesh stiffness) does not change, only its level.
+
 Damage acts only while that tooth is in contact: a `RootCrack` swaps the cracked strips' tooth compliance for the
 cracked one; a `ContactLoss` (chip, spall) removes the load from the strips it covers over its part of the
 tooth's profile; a `FlankDeviation` (pitch, profile, helix errors; see `errors`) separates the flanks.
@@ -45,8 +56,8 @@ from gear_rig.model.gears.tooth_compliance import (
     tooth_compliance_per_width,
 )
 
-__all__ = ["ContactLoss", "IsoStiffness", "MeshStiffness", "RootCrack", "Tooth", "iso6336_stiffness",
-           "mean_mesh_stiffness_n_per_m", "mesh_stiffness_n_per_m", "normal_stiffness_n_per_m",
+__all__ = ["ContactLoss", "IsoStiffness", "MeshStiffness", "RootCrack", "Tooth", "helical_calibration",
+           "iso6336_stiffness", "mean_mesh_stiffness_n_per_m", "mesh_stiffness_n_per_m", "normal_stiffness_n_per_m",
            "pair_stiffness_n_per_m", "pair_tables", "slice_stiffness_per_width"]
 
 TABLE_NODES = 65          # nodes per piece of the per-pair stiffness table along the path (cubic, Chebyshev)
@@ -108,6 +119,12 @@ class MeshStiffness:
     peak_to_peak_ratio: float = field(default=0.0)
 
 
+def helical_calibration(pair: PairGeometry) -> float:
+    """cos^2(beta): the factor on every slice's stiffness that brings the thin-slice model of a helical pair to
+    ISO 6336-1's mesh stiffness (module docstring; 1 for spur pairs)."""
+    return math.cos(pair.helix_angle_rad) ** 2
+
+
 def _chebyshev_nodes(n: int, lo: float, hi: float) -> np.ndarray:
     return lo + (hi - lo) * 0.5 * (1.0 - np.cos(np.pi * np.arange(n) / (n - 1)))
 
@@ -131,7 +148,7 @@ def _pair_table(pair: PairGeometry, crack_1: RootCrack | None, crack_2: RootCrac
     u = np.concatenate(pieces)
     c = (_tooth_table(pair, 1, crack_1, material, bores[0], tuple(u), n_quad)
          + _tooth_table(pair, 2, crack_2, material, bores[1], tuple(u), n_quad) + hertz_compliance_per_width(material))
-    k = 1.0 / c
+    k = helical_calibration(pair) / c
     splines, start = [], 0
     for piece in pieces:
         splines.append(scipy.interpolate.CubicSpline(piece, k[start:start + piece.size], bc_type="not-a-knot"))
@@ -144,14 +161,15 @@ def _pair_table(pair: PairGeometry, crack_1: RootCrack | None, crack_2: RootCrac
 def slice_stiffness_per_width(pair: PairGeometry, u, tooth_1: Tooth | None = None, tooth_2: Tooth | None = None, *,
                               material: Material = STEEL, bore_radius_1_m: float | None = None,
                               bore_radius_2_m: float | None = None, n_quad: int = QUADRATURE_NODES) -> np.ndarray:
-    """k' = 1 / (c_1 + c_f1 + c_2 + c_f2 + c_h) of one slice (N/m per m of face width) at path positions u in
-    [0, eps_alpha], evaluated directly (no table); the cracks of the teeth apply, contact loss does not."""
+    """k' = cos^2(beta) / (c_1 + c_f1 + c_2 + c_f2 + c_h) of one slice (N/m per m of face width; the helical
+    calibration, module docstring) at path positions u in [0, eps_alpha], evaluated directly (no table); the cracks
+    of the teeth apply, contact loss does not. Bores None: the pair's own (`PairGeometry.bore_radius_m`)."""
     t1, t2 = tooth_1 or HEALTHY, tooth_2 or HEALTHY
     u = np.asarray(u, dtype=float)
     c = (tooth_compliance_per_width(pair, 1, u, material, t1.effective_crack, bore_radius_1_m, n_quad).total
          + tooth_compliance_per_width(pair, 2, u, material, t2.effective_crack, bore_radius_2_m, n_quad).total
          + hertz_compliance_per_width(material))
-    return 1.0 / c
+    return helical_calibration(pair) / c
 
 
 def _merge(intervals: list[tuple[float, float]]) -> list[tuple[float, float]]:
@@ -243,7 +261,8 @@ def pair_tables(pair: PairGeometry, s_grid, tooth_1: Tooth | None = None, tooth_
     """(k_n_per_m[s], e_m[s]): the stiffness of one tooth pair and its separation along the transverse line of
     action (m, + = material missing, the pair touches later; 0 out of contact) at the path positions s_grid
     (base pitches). Tables of the healthy and cracked teeth are cached per pair, so repeated calls cost
-    interpolation only. bore_radius_*_m: the gear bodies' bores for the foundation term (None = cut on the shaft)."""
+    interpolation only. bore_radius_*_m: the gear bodies' bores for the foundation term (None = the pair's own,
+    `PairGeometry.bore_radius_m`; None there too = cut on the shaft)."""
     _check(pair, n_slices)
     t1, t2 = tooth_1 or HEALTHY, tooth_2 or HEALTHY
     for name, t in (("tooth_1", t1), ("tooth_2", t2)):

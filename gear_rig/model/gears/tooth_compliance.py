@@ -27,8 +27,8 @@ S_f = 2 r_f theta_f (the tooth's root arc), and each of L*, M*, P*, Q* is
 with their published coefficients (table below, also in Chaari et al. 2009 and Ma et al. 2014). The fit covers
 1.4 <= h_f <= 7 and 0.01 <= theta_f <= 0.12 rad. In their finite-element basis the body is clamped at the bore,
 so the B h_f^2 term is essentially the torsion of the web between bore and teeth: a small bore (large h_f) is
-MORE compliant. h_f is clamped to the fitted range; bore None means a pinion cut on its shaft (the shaft surface
-just under the teeth, h_f at the fit's lower end 1.4).
+MORE compliant. h_f is clamped to the fitted range; the bore is the pair's (`PairGeometry.bore_radius_m`) unless
+given; None means a pinion cut on its shaft (the shaft surface just under the teeth, h_f at the fit's lower end 1.4).
 
 Root crack (Tian 2004; Wu et al. 2008; Chen & Shao 2011; Mohammed, Rantatalo & Aidanpaa 2013): a straight crack
 from the loaded (tension) side of the root section, at the angle nu to the centre line, to the depth
@@ -328,8 +328,11 @@ def crack_kink_path_positions(pair: PairGeometry, gear: int, crack: RootCrack | 
 
 def fillet_foundation_compliance_per_width(pair: PairGeometry, gear: int, s, material: Material = STEEL,
                                            bore_radius_m: float | None = None) -> np.ndarray:
-    """Sainsot et al. 2004 gear-body compliance per unit face width (m^2/N) at path positions s."""
+    """Sainsot et al. 2004 gear-body compliance per unit face width (m^2/N) at path positions s; bore_radius_m None =
+    the pair's own bore for that gear."""
     shape = _ToothShape(pair, gear)
+    if bore_radius_m is None:
+        bore_radius_m = pair.bore_radius_m(gear)
     if bore_radius_m is None:
         hf = SAINSOT_HF_RANGE[0]
     else:
