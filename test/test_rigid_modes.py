@@ -13,7 +13,7 @@ from gear_rig.model.assembly import assemble
 from gear_rig.model.config_load import load_config
 from gear_rig.model.damping import rayleigh_coefficients
 
-from rigs import DEFAULT_RIG, bearing, config_from_dict, gear_pair_dict, rpm_to_rad_s, single_shaft_dict
+from rigs import DEFAULT_RIG, bearing, config_from_dict, gear_pair_dict, mutated, rpm_to_rad_s, single_shaft_dict
 
 METHODS = ("full", "reduced")
 
@@ -157,3 +157,54 @@ def test_a_soft_spring_restrains_and_a_missing_one_does_not():
     assert basis.rigid_body_modes == 1  # torsion only
     mass = float(np.sum(model.M[2::6, 2::6]))
     assert math.sqrt(basis.omega2[1]) == pytest.approx(math.sqrt(1.0 / mass), rel=1e-5)
+
+
+def _stiff_bearing_rig(k_bearing):
+    def stiffen(d):
+        for b in d["bearings"]:
+            b["kxx_n_per_m"] = b["kyy_n_per_m"] = k_bearing
+    return assemble(config_from_dict(mutated(stiffen)))
+
+
+def _rigid_bearing_limit_hz(model, count):
+    """The lowest undamped elastic frequencies with the bearings' radial springs replaced by exact constraints
+    (x, y of each shaft node tied to its housing point: the k -> infinity limit, an independent reference without
+    any large number): the eigenproblem on the null space of the constraint rows, softest mounts kept."""
+    rows = []
+    K = model.K.copy()
+    for b in model.config.bearings:
+        L = model.bearing_relative_matrix(b.name)[:2]         # x, y of the shaft node relative to the housing point
+        K -= L.T @ np.diag([b.kxx_n_per_m, b.kyy_n_per_m]) @ L
+        rows.append(L)
+    Z = scipy.linalg.null_space(np.vstack(rows))
+    Kc, Mc = Z.T @ K @ Z, Z.T @ model.M @ Z
+    w2 = scipy.linalg.eigh((Kc + Kc.T) / 2, (Mc + Mc.T) / 2, eigvals_only=True)
+    return np.sqrt(w2[w2 > (2 * math.pi) ** 2][:count]) / (2 * math.pi)
+
+
+@pytest.mark.parametrize("k_bearing", [1e15, 1e16, 1e17])
+def test_reduced_modal_basis_of_very_stiff_bearings_on_a_soft_housing_is_the_rigid_bearing_limit(k_bearing):
+    """Issue 20 item 6: the default rig (housing on 1.5e6 N/m mounts) with 1e15-1e17 N/m radial bearings spans 11-13
+    decades of eigenvalue. The direct eigen-solution put the 45 Hz mode 0.3 % off at 1e17 (round-off of the largest
+    eigenvalue); the undamped basis, solved inverted, gives the lowest modes of the k -> infinity limit (bearings as
+    exact constraints) within 2e-5, and the reduced (QR damped) modes follow."""
+    model = _stiff_bearing_rig(k_bearing)
+    limit = _rigid_bearing_limit_hz(model, 6)
+    basis = undamped_basis(model, 30)
+    hz = np.sqrt(basis.omega2[basis.rigid_body_modes:basis.rigid_body_modes + 6]) / (2 * math.pi)
+    np.testing.assert_allclose(hz, limit, rtol=2e-5)
+    res = modal_analysis(model, 0.0, 6, "reduced")
+    np.testing.assert_allclose(res.undamped_frequencies_hz, limit, rtol=2e-4)   # damping shifts |s| by ~zeta^2
+
+
+def test_reduced_modal_refuses_a_stiffness_ratio_beyond_what_it_resolves():
+    """Beyond the stiffness ratio max(K_ii/M_ii)/omega_1^2 = 1e14 the reduced method's lowest frequencies are
+    round-off (1.6e-4 at 1e18 N/m on the soft housing): refused with the ratio in a one-line error. The 2n
+    state-space solve (full) is off by 1.4e-3 at 1e16 already (its error is absolute), which the docs state."""
+    from gear_rig.analysis.modal import stiffness_ratio
+    from gear_rig.errors import ConfigError
+    assert stiffness_ratio(_stiff_bearing_rig(1e15)) == pytest.approx(3.1e11, rel=0.05)
+    modal_analysis(_stiff_bearing_rig(1e17), 0.0, 4, "reduced")
+    with pytest.raises(ConfigError, match=r"method reduced\): the rig's stiffness ratio .* = 3\.\d+e\+14 exceeds "
+                                          r"1e\+14 \(stiffest bearing 1e\+18 N/m"):
+        modal_analysis(_stiff_bearing_rig(1e18), 0.0, 4, "reduced")

@@ -23,11 +23,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from gear_rig.analysis.classify import classify_modes
+from gear_rig.errors import ConfigError
 from gear_rig.model.assembly import Model
-from gear_rig.model.rigid import rigid_body_modes, undamped_modes
+from gear_rig.model.rigid import elastic_modes, rigid_body_modes, undamped_modes
 
 _MAX_ZETA = 0.995
 _ZETA_RESOLUTION = 1e-9   # |zeta| below this is the eigen-solve's round-off (measured 1e-16 .. 4e-13 undamped): zero
+# Stiffness ratio max(K_ii / M_ii) / omega_1^2 beyond which the reduced method's lowest frequencies are round-off
+# (issue 20 item 6; measured on the default rig, its housing on 1.5e6 N/m mounts, with stiffened radial bearings,
+# against the rigid-bearing limit): its basis (the inverted undamped solve, gear_rig.model.rigid.elastic_modes) is off
+# by < 2e-5 up to 3e13 (1e17 N/m) and by 1.6e-4 at 3e14 (1e18 N/m). The 2n state-space solve of 'full' has no such
+# guard: its error is absolute, ~ eps x the largest eigenvalue (5e-6 at 3e11, 1.4e-3 at 3e12 on that rig), and a rig
+# whose only very low modes are a rotor on near-zero springs keeps its other modes right.
+MAX_STIFFNESS_RATIO = 1e14
 
 
 @dataclass(frozen=True)
@@ -116,6 +124,31 @@ def _normalise(shapes: np.ndarray) -> np.ndarray:
     return shapes * (np.abs(big) / big) / np.linalg.norm(shapes, axis=0)
 
 
+def stiffness_ratio(model: Model, basis: UndampedBasis | None = None) -> float:
+    """max(K_ii / M_ii) / omega_1^2: how many decades the rig's eigenvalues span (the largest diagonal stiffness-to-
+    mass ratio against the lowest elastic omega^2, from `basis` when it holds it); inf without elastic modes."""
+    if basis is not None and len(basis.omega2) > basis.rigid_body_modes:
+        w2 = float(basis.omega2[basis.rigid_body_modes])
+    else:
+        low, _ = elastic_modes(model, 1)
+        w2 = float(low[0]) if len(low) else 0.0
+    top = float(np.max(np.abs(np.diag(model.K)) / np.diag(model.M)))
+    return top / w2 if w2 > 0 else np.inf
+
+
+def _check_conditioning(model: Model, method: str, basis: UndampedBasis | None) -> None:
+    if method != "reduced":
+        return
+    ratio = stiffness_ratio(model, basis)
+    if np.isfinite(ratio) and ratio > MAX_STIFFNESS_RATIO:
+        k = max(max(b.kxx_n_per_m, b.kyy_n_per_m, b.kzz_n_per_m) for b in model.config.bearings) \
+            if model.config.bearings else 0.0
+        raise ConfigError(
+            f"modal analysis (method {method}): the rig's stiffness ratio max(K_ii/M_ii)/omega_1^2 = {ratio:.3g} "
+            f"exceeds {MAX_STIFFNESS_RATIO:.0e} (stiffest bearing {k:.3g} N/m against the lowest elastic mode), "
+            f"where the eigen-solution's round-off reaches the lowest frequencies; soften the stiffest parts")
+
+
 def modal_analysis(model: Model, input_speed_rad_s: float = 0.0, n_modes: int | None = 20,
                    method: str = "reduced", basis: UndampedBasis | None = None,
                    basis_size: int | None = None) -> ModalResult:
@@ -124,9 +157,17 @@ def modal_analysis(model: Model, input_speed_rad_s: float = 0.0, n_modes: int | 
     method 'full' solves the 2n state-space problem; 'reduced' projects on `basis_size` undamped
     modes (default: max(2 n_modes + 20, 60), at most all; heavy non-proportional mesh damping
     converges slowly in the basis size: at 100x the nominal mesh damping 26 modes put the first frequency 0.7 %
-    low, 60 modes 0.05 %), which is the seed's QR damped method.
+    low, 60 modes 0.05 %), which is the seed's QR damped method. 'reduced' refuses a rig whose stiffness ratio
+    (`stiffness_ratio`) exceeds MAX_STIFFNESS_RATIO (1e14) with a ConfigError naming it; below that its lowest
+    frequencies are those of the undamped problem to ~2e-5 however stiff the bearings (issue 20).
     """
     damping = model.C + input_speed_rad_s * model.G
+    if method not in ("full", "reduced"):
+        raise ValueError(f"method must be 'full' or 'reduced', got {method!r}")
+    if basis is None and method == "reduced":
+        size = model.n_dof if n_modes is None else min(model.n_dof, basis_size or max(2 * n_modes + 20, 60))
+        basis = undamped_basis(model, size)
+    _check_conditioning(model, method, basis)
     if method == "full":
         s, v = _state_eig(model.M, damping, model.K)
         N = rigid_body_modes(model)
@@ -135,20 +176,19 @@ def modal_analysis(model: Model, input_speed_rad_s: float = 0.0, n_modes: int | 
         fraction = np.sum(np.abs(N.T @ model.M @ u) ** 2, axis=0) / np.maximum(
             np.real(np.sum(np.conj(u) * (model.M @ u), axis=0)), 1e-300)
         eigenvalues, shapes = _elastic(s, v, model.n_dof, n_modes, _rigid_roots(fraction, rigid))
-    elif method == "reduced":
-        if basis is None:
-            size = model.n_dof if n_modes is None else min(model.n_dof, basis_size or max(2 * n_modes + 20, 60))
-            basis = undamped_basis(model, size)
+    else:
         phi = basis.shapes
         rigid = basis.rigid_body_modes
         m_r = np.eye(phi.shape[1])
-        s, y = _state_eig(m_r, phi.T @ damping @ phi, np.diag(basis.omega2))
+        # phi^T K phi = diag(omega2) exactly: the beta K part projects onto beta omega2, not onto the round-off of
+        # beta x a 1e17 N/m bearing (an identity: C - beta K + beta K)
+        beta = model.rayleigh_beta_s
+        projected = phi.T @ (damping - beta * model.K) @ phi + beta * np.diag(basis.omega2)
+        s, y = _state_eig(m_r, projected, np.diag(basis.omega2))
         y_q = y[:phi.shape[1]]
         fraction = np.sum(np.abs(y_q[:rigid]) ** 2, axis=0) / np.maximum(np.sum(np.abs(y_q) ** 2, axis=0), 1e-300)
         eigenvalues, y_q = _elastic(s, y, phi.shape[1], n_modes, _rigid_roots(fraction, rigid))
         shapes = phi @ y_q
-    else:
-        raise ValueError(f"method must be 'full' or 'reduced', got {method!r}")
     shapes = _normalise(shapes)
     info = classify_modes(model, shapes, input_speed_rad_s)
     return ModalResult(input_speed_rad_s, eigenvalues, shapes, info.kinds, info.couplings, info.whirls,

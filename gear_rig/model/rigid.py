@@ -133,17 +133,34 @@ def _complement(model, N: np.ndarray) -> np.ndarray:
 def elastic_modes(model, count: int | None = None, rigid: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(omega2 [m] rad^2/s^2 ascending, shapes [n_dof, m] mass-normalised): the lowest `count` (all when None)
     undamped elastic modes, solved in the M-orthogonal complement of the rigid-body modes (`rigid`, computed
-    when None)."""
+    when None).
+
+    The lowest `count` are solved inverted, M_e y = mu K_e y for the largest mu = 1 / omega^2 (shift-invert at 0):
+    a symmetric eigen-solver's error is absolute, about machine epsilon times the largest eigenvalue, so the direct
+    problem loses the lowest frequencies when the rig's stiffnesses span many decades (1e17 N/m bearings on a
+    housing on 1.5e6 N/m mounts: omega^2 from 6.5e4 to 1e18, the 45 Hz mode 0.3 % off; issue 20), while the
+    inverted one keeps them to ~eps relative (the largest mu is the lowest mode). All modes (count None) come from
+    the direct problem, which keeps the high ones."""
     N = rigid_body_modes(model) if rigid is None else rigid
     T = _complement(model, N)
     size = T.shape[1]
     if size == 0:
         return np.zeros(0), np.zeros((model.n_dof, 0))
-    subset = None if count is None or count >= size else [0, max(count, 1) - 1]
     k_e, m_e = T.T @ model.K @ T, T.T @ model.M @ T
     # the symmetric part: cross-coupled bearings (kxy != kyx) make K unsymmetric; eigh reads one triangle only
-    w2, y = scipy.linalg.eigh((k_e + k_e.T) / 2, (m_e + m_e.T) / 2, subset_by_index=subset,
-                              driver="gvd" if subset is None else "gvx")
+    k_e, m_e = (k_e + k_e.T) / 2, (m_e + m_e.T) / 2
+    if count is not None and count < size:
+        n = max(count, 1)
+        try:
+            mu, y = scipy.linalg.eigh(m_e, k_e, subset_by_index=[size - n, size - 1], driver="gvx")
+        except (np.linalg.LinAlgError, ValueError):   # K_e not positive definite: a mechanism; solve it directly
+            mu = None
+        if mu is not None and np.all(mu > 0):
+            mu, y = mu[::-1], y[:, ::-1]
+            return 1.0 / mu, T @ (y / np.sqrt(mu))      # y^T K_e y = I, so y / sqrt(mu) is M-normalised
+        w2, y = scipy.linalg.eigh(k_e, m_e, subset_by_index=[0, n - 1], driver="gvx")
+        return w2, T @ y
+    w2, y = scipy.linalg.eigh(k_e, m_e, driver="gvd")
     return w2, T @ y
 
 
