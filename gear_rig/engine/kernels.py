@@ -174,8 +174,13 @@ def contact_scan(lam_re, lam_im, W, P, cobs, dfb, gfb, theta, delta, ddelta, mes
             for q in range(nm):
                 p += dfb[2 * m, q] * dF[q]
                 pd += dfb[2 * m + 1, q] * dF[q]
-            force = km * p + cm * pd + dF[m]
             mask = active[m]
+            force = mesh_f[m, 1] * mesh_f[m, 3] * pd       # the contact law's force, as Fout below reports it (the
+            for ip in range(npair[m]):                       # feedback's k_m p + c pd + dF equals it only to the
+                if mask & (1 << ip):                         # Gauss-Seidel tolerance: another mesh's last dF moves
+                    force += kl[m, ip] * (p - el[m, ip])     # this p through the hold's cross feedthrough)
+                elif mask & (1 << (ip + MAX_PAIRS)):
+                    force += kl[m, ip] * (p - el[m, ip] + mesh_f[m, 2])
             front = mask & FRONT
             if mesh_i[m, 1] != 0 and (mask == 0 or (front and force < 0.0) or (not front and force > 0.0)):
                 p0 = p - dfb[2 * m, m] * dF[m]
