@@ -75,12 +75,45 @@ def test_modal_superposition_converges_as_modes_are_added(rig):
     assert errors[-1] < 1e-3
 
 
-def test_reduced_solver_close_to_direct(rig):
-    speeds = np.linspace(50.0, 1000.0, 7)
-    direct = forced_response(rig, speeds, "both", "direct", load_torque_n_m=100.0)
-    fast = forced_response(rig, speeds, "both", "reduced", load_torque_n_m=100.0)
-    assert rel(fast.mesh_force, direct.mesh_force) < 2e-3
-    assert rel(fast.displacement, direct.displacement) < 2e-3
+MOTOR_RIG = DEFAULT_RIG.parent / "motor_rig.yaml"
+# the reduced solver's stated accuracy against 'direct' (module doc of gear_rig.analysis.response), each curve
+# relative to its own peak over 100-10000 rpm: measured 2.5e-10 / 1.5e-6 / 8e-7 (unbalance) and 3.4e-6 / 4.8e-5 /
+# 4.9e-6 (TE) for mesh force / gear / housing on the default rig, likewise on the motor rig
+REDUCED_TOLERANCE = {"mesh force": 1e-5, "gear": 1e-4, "housing": 1e-5}
+
+
+@pytest.fixture(scope="module", params=["default", "motor"])
+def full_rig(request):
+    return assemble(load_config(DEFAULT_RIG if request.param == "default" else MOTOR_RIG))
+
+
+@pytest.mark.parametrize("excitation, rigid_body", [("unbalance", "free"), ("te", "free"), ("unbalance", "prescribed")])
+def test_reduced_solver_equals_direct_over_the_whole_speed_range(full_rig, excitation, rigid_body):
+    """Issue 20 item 1: 'reduced' (Ritz basis with static correction) against 'direct' at 25 speeds over 100-10000
+    rpm, every harmonic, the mesh forces and every gear's and housing point's amplitude in x, y and z. The former
+    residual correction (stiffness-proportional damping only) put the eccentric-gear mesh force 3.3-7.2 % off and
+    gear axial amplitudes up to 24 %."""
+    model = full_rig
+    speeds = np.linspace(100.0, 10000.0, 25) * 2 * np.pi / 60
+    kw = dict(load_torque_n_m=100.0, rigid_body=rigid_body)
+    direct = forced_response(model, speeds, excitation, "direct", **kw)
+    fast = forced_response(model, speeds, excitation, "reduced", **kw)
+    assert fast.harmonic_names == direct.harmonic_names and len(direct.harmonic_names) >= 2
+
+    def err(a, b):
+        return np.abs(a - b).max() / np.abs(b).max()
+
+    for k in range(direct.mesh_force.shape[2]):
+        assert err(fast.mesh_force[:, :, k], direct.mesh_force[:, :, k]) < REDUCED_TOLERANCE["mesh force"]
+    for body in model.config.rigid_bodies:
+        for dof in model.gear_dofs(body.name)[:3]:
+            assert err(fast.displacement[:, :, dof], direct.displacement[:, :, dof]) < REDUCED_TOLERANCE["gear"]
+    assert model.housing_points
+    for point in model.housing_points:
+        P = model.point_matrix(point)
+        for i in range(3):
+            got, want = fast.displacement @ P[i], direct.displacement @ P[i]
+            assert err(got, want) < REDUCED_TOLERANCE["housing"], (point, i)
 
 
 def test_linearity_in_eccentricity():

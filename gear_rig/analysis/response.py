@@ -5,9 +5,12 @@ w_h = r_h |Omega_in| and a force phasor F_h; at each input speed Omega_in (rad/s
   (K - w^2 M + i w (C + Omega_in G)) X_h = F_h,   q(t) = sum_h Re(X_h e^{i w_h t}).
 Solvers (`method`):
 - 'direct': that equation on the full model, batched over speeds (exact).
-- 'reduced' (default, fast): projected on the undamped modes below a cut-off (8x the highest excitation
-  frequency, at least 30 modes) with C and G kept as full projected matrices, plus the static (residual
-  flexibility) correction of the dropped modes. Agrees with 'direct' to ~3e-4 of the peak (default rig).
+- 'reduced' (default, fast): per harmonic and chunk of speeds, a Ritz basis of the undamped modes below 2.5x the
+  chunk's highest frequency plus the static-correction vectors of the harmonic's load shapes and of the
+  non-proportional dampers, with their second-order (inertia, damping) continuation, M-orthonormal, K, C, G
+  projected in full (`gear_rig.analysis.ritz`). Against 'direct' over 100-10000 rpm, every harmonic, mesh forces and
+  gear and housing amplitudes in x, y, z, each relative to its curve's peak: <= 2e-6 (unbalance) and 4e-5 (TE) on
+  the default rig, likewise on the motor rig (test_response.py, `scripts/bench_response.py`).
 - 'modal': superposition of `n_modes` complex modes of the damped gyroscopic system at each speed (the
   seed's method, which superposes 20): state-space eigenproblem on `basis_size` undamped modes (all by
   default when n_modes is None, else 3 n_modes + 30 like QR damped), right and left (rows of V^-1)
@@ -37,14 +40,13 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
+from gear_rig.analysis import ritz
 from gear_rig.analysis.modal import modal_analysis, undamped_basis
 from gear_rig.model.assembly import Model
 from gear_rig.model.excitation import HarmonicLoad, harmonic_loads, mesh_input_matrices
 from gear_rig.model.rigid import elastic_modes, undamped_modes
 
 _CHUNK = 32
-_CUTOFF_FACTOR = 8.0
-_MIN_BASIS = 30
 
 
 @dataclass(frozen=True)
@@ -171,30 +173,32 @@ def _projected(model: Model, phi: np.ndarray) -> _Projected:
     return _Projected(model, phi)
 
 
-def _basis(model: Model, max_frequency_rad_s: float, prescribed: bool = False):
-    w2, phi, n_rigid = undamped_modes(model)     # rigid-body modes first, with omega2 = 0 exactly
-    cutoff = (_CUTOFF_FACTOR * max_frequency_rad_s) ** 2
-    nb = max(int(np.sum(w2 < cutoff)), min(_MIN_BASIS, len(w2)), n_rigid)
-    phd = phi[:, nb:]
-    residual = (phd / w2[nb:]) @ phd.T
-    kept = np.arange(nb) >= (n_rigid if prescribed else 0)
-    return w2[:nb][kept], phi[:, :nb][:, kept], residual
+def _load_shapes(model: Model, load: HarmonicLoad) -> np.ndarray:
+    """[n_dof, 3] complex: the force phasor of `load` at any speed is a combination of these (module doc)."""
+    Bk, Bc = mesh_input_matrices(model)
+    return np.column_stack([Bk @ load.delta, Bc @ load.delta_c, load.unbalance_shape])
 
 
-def _reduced(model: Model, speeds: np.ndarray, ratios: np.ndarray, F: np.ndarray,
+def _reduced(model: Model, speeds: np.ndarray, loads: tuple[HarmonicLoad, ...], F: np.ndarray,
              prescribed: bool = False) -> np.ndarray:
-    w2, phi, residual = _basis(model, float(np.max(ratios) * np.max(np.abs(speeds))), prescribed)
-    Cr, Gr = phi.T @ model.C @ phi, phi.T @ model.G @ phi
-    lam = np.diag(w2)
-    eye = np.eye(len(w2))
+    """Per harmonic and per chunk of speeds (ascending |Omega|), the Ritz basis with static correction of the
+    harmonic's load shapes up to the chunk's highest frequency (`gear_rig.analysis.ritz`), solved on it."""
+    spec = ritz.spectrum(model)
+    order = np.argsort(np.abs(speeds), kind="stable")
     X = np.empty_like(F)
-    for h, r in enumerate(ratios):
-        w = r * np.abs(speeds)
-        Z = lam[None] - (w**2)[:, None, None] * eye[None] + 1j * w[:, None, None] * (
-            Cr[None] + speeds[:, None, None] * Gr[None])
-        eta = np.linalg.solve(Z, (F[:, h] @ phi)[..., None])[..., 0]
-        X[:, h] = eta @ phi.T
-    return X + _residual_part(model, speeds, ratios, F, residual)
+    for h, load in enumerate(loads):
+        shapes = _load_shapes(model, load)
+        for start in range(0, len(speeds), _CHUNK):
+            idx = order[start:start + _CHUNK]
+            om = speeds[idx]
+            w = load.frequency_ratio * np.abs(om)
+            basis = ritz.ritz_basis(model, spec, shapes, float(np.max(w)), prescribed)
+            m = basis.V.shape[1]
+            Z = basis.K[None] - (w**2)[:, None, None] * np.eye(m)[None] + 1j * w[:, None, None] * (
+                basis.C[None] + om[:, None, None] * basis.G[None])
+            eta = np.linalg.solve(Z, (F[idx, h] @ basis.V)[..., None])[..., 0]
+            X[idx, h] = eta @ basis.V.T
+    return X
 
 
 def _select(s: np.ndarray, n_modes: int | None) -> np.ndarray:
@@ -300,7 +304,7 @@ def forced_response(model: Model, input_speeds_rad_s, excitation: str = "both", 
     elif method == "direct":
         X = _direct(model, speeds, ratios, F, prescribed)
     elif method == "reduced":
-        X = _reduced(model, speeds, ratios, F, prescribed)
+        X = _reduced(model, speeds, loads, F, prescribed)
     elif method == "modal":
         X = _modal(model, speeds, ratios, F, n_modes, basis_size, static_correction, prescribed)
     else:
