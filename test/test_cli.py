@@ -1,6 +1,7 @@
 """The `gear-rig` command line, run as a user would: JSON contracts, plots, clean errors."""
 
 import json
+import math
 import subprocess
 import sys
 
@@ -134,3 +135,33 @@ def test_modal_of_an_undamped_rig_prints_zero_damping_not_minus_zero(tmp_path):
         assert "-0.0000" not in text and " 0.0000 " in text
         out = json.loads(gear_rig("modal", str(path), "--speed-rpm", "3000", "--method", method, "--json").stdout)
         assert all(m["damping_ratio"] == 0.0 for m in out["modes"])
+
+
+def test_te_response_of_the_default_rig_states_its_load_and_is_not_empty():
+    """Issue 19 item 13: without --torque the TE response took 0 N m and printed 'harmonics: none' and 0 N. It now
+    takes a stated default load (100 N m) and says it, and the harmonic balance of the contact meshes has lines."""
+    text = gear_rig("response", "--excitation", "te", "--rpm", "2000", "3000", "3").stdout
+    assert "harmonics: none" not in text
+    assert "load torque 100 N m (the default; --torque N_M to change)" in text
+    assert "ideal teeth: no ISO 1328 tooth errors (--instance-seed N adds" in text
+    forces = [float(line.split("force")[1].split("N")[0]) for line in text.splitlines() if "max dynamic mesh" in line]
+    assert len(forces) == 2 and min(forces) > 1.0
+
+
+def test_response_json_gives_every_harmonics_complex_amplitude_and_the_tooth_errors_of_an_instance():
+    """Issue 20 items 2-3: --json lists each line's complex 0-peak amplitude per speed for every mesh and body
+    (their magnitudes summed are the reported amplitudes), and --instance-seed adds that gearbox's tooth errors: the
+    lines at shaft orders around the mesh frequencies, different for another gearbox."""
+    ideal = json.loads(gear_rig("response", "--excitation", "te", "--rpm", "3000", "3000", "1", "--json").stdout)
+    assert "ideal teeth" in ideal["load"] and ideal["load_torque_n_m"] == 100.0
+    lines = ideal["lines"]
+    assert [x["name"] for x in lines] == ideal["harmonics"]
+    total = sum(math.hypot(*x["mesh_force_n"]["mesh12"][0]) for x in lines)
+    assert total == pytest.approx(ideal["mesh_force_n"]["mesh12"][0], rel=1e-9)
+    gear1_z = sum(math.hypot(*x["displacement_m"]["gear1"]["z"][0]) for x in lines)
+    assert gear1_z == pytest.approx(ideal["gear_amplitude_m"]["gear1"]["z"][0], rel=1e-9)
+    a, b = (json.loads(gear_rig("response", "--excitation", "te", "--rpm", "3000", "3000", "1", "--json",
+                                "--instance-seed", seed).stdout) for seed in ("0", "1"))
+    assert "tooth errors of gearbox 0" in a["load"] and len(a["lines"]) > 10 * len(lines)
+    assert any(" x" not in x["name"] for x in a["lines"])          # sidebands: not a mesh harmonic
+    assert a["mesh_force_n"]["mesh12"] != b["mesh_force_n"]["mesh12"]

@@ -291,12 +291,13 @@ def test_campbell_on_a_motor_rig_finds_the_drive_mode_crossing_the_mesh_order(mo
 
 def test_forced_response_on_a_motor_rig(motor_rig):
     speeds = np.linspace(100.0, 160.0, 4)
-    direct = forced_response(motor_rig, speeds, "both", method="direct")
-    modal = forced_response(motor_rig, speeds, "both", method="modal")         # all complex modes: exact
+    direct = forced_response(motor_rig, speeds, "both", method="direct", parametric=False)   # the modal method's
+    modal = forced_response(motor_rig, speeds, "both", method="modal")         # model; all complex modes: exact
     peak = np.abs(direct.mesh_force).max()
     assert peak > 0 and np.abs(modal.mesh_force - direct.mesh_force).max() < 1e-6 * peak
     # the rigid rotation is undamped and does no work under unbalance and TE: free and prescribed agree
-    prescribed = forced_response(motor_rig, speeds, "both", method="direct", rigid_body="prescribed")
+    prescribed = forced_response(motor_rig, speeds, "both", method="direct", rigid_body="prescribed",
+                                 parametric=False)
     np.testing.assert_allclose(prescribed.mesh_force, direct.mesh_force, rtol=0, atol=1e-8 * peak)
     im = motor_rig.drive_dof("motor")
     assert np.abs(direct.displacement[..., im]).max() > 0                  # the motor rotor vibrates

@@ -114,13 +114,13 @@ def test_campbell_housing_curves_stay_flat_and_1x_crosses_the_mount_modes(model)
 # -- forced response at housing points ------------------------------------------------------------------------------
 
 def test_reduced_and_modal_responses_at_housing_points_match_the_direct_solution(model):
-    """'modal' with all modes equals 'direct' to round-off; 'reduced' (modes below 8x the top excitation frequency
-    plus a quasi-static correction) is within 1 % here (the grounded rig's gear response: 0.35 %; the dropped wall
-    modes' inertia)."""
+    """The time-invariant solvers (each mesh at its mean stiffness: parametric=False): 'modal' with all modes equals
+    'direct' to round-off; 'reduced' (the Ritz basis with static correction) within 1e-5 here (was 1 % with the
+    quasi-static residual)."""
     speeds = rpm_to_rad_s(np.linspace(600.0, 6000.0, 28))
-    direct = forced_response(model, speeds, "unbalance", "direct")
-    for method, tol in (("reduced", 1e-2), ("modal", 1e-7)):
-        other = forced_response(model, speeds, "unbalance", method)
+    direct = forced_response(model, speeds, "unbalance", "direct", parametric=False)
+    for method, tol in (("reduced", 1e-5), ("modal", 1e-7)):
+        other = forced_response(model, speeds, "unbalance", method, parametric=False)
         for p in ("b1a", "b3b", "foot2"):
             want = point_displacement(model, direct, p)
             got = point_displacement(model, other, p)
@@ -166,15 +166,16 @@ def test_balance_grade_sets_each_rotors_permissible_unbalance(cfg, model):
 def test_g63_unbalance_gives_an_iso_20816_healthy_housing_velocity_at_3000_rpm(cfg):
     """ISO 21940-11 grade G6.3 at 3000 rpm on every rotor: the 1x velocity at the bearing housing points, RMS over
     the three shafts' 1x lines, is in the 1-3 mm/s an ISO 20816-1 healthy machine shows (scripts/
-    housing_calibration.py prints the numbers)."""
+    housing_calibration.py prints the numbers). The 1x lines alone: the meshes at their mean stiffness
+    (parametric=False; the time-varying meshes add sidebands of the mesh harmonics, not 1x)."""
     speed = rpm_to_rad_s(CHECK_RPM)
     balanced = assemble(with_balance_grade(cfg, 6.3, speed))
-    res = forced_response(balanced, [speed], "unbalance", "direct", mesh_eccentricity=False)
+    res = forced_response(balanced, [speed], "unbalance", "direct", mesh_eccentricity=False, parametric=False)
     radial = np.array([point_velocity_rms_m_s(balanced, res, b.name)[0, :2] for b in cfg.bearings])
     assert 1e-3 <= radial.max() <= 3e-3, radial
     assert radial.min() > 0.1e-3
     grounded = assemble(rigid_housing(with_balance_grade(cfg, 6.3, speed)))
-    res = forced_response(grounded, [speed], "unbalance", "direct")
+    res = forced_response(grounded, [speed], "unbalance", "direct", parametric=False)
     shaft_v = [point_velocity_rms_m_s(grounded, res, f"{b.shaft}:{b.node}")[0, :2].max() for b in cfg.bearings]
     assert max(shaft_v) < 1e-5   # on rigid ground even the bearings' shaft nodes move < 0.01 mm/s (issue 10)
 

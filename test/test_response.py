@@ -95,7 +95,7 @@ def test_reduced_solver_equals_direct_over_the_whole_speed_range(full_rig, excit
     gear axial amplitudes up to 24 %."""
     model = full_rig
     speeds = np.linspace(100.0, 10000.0, 25) * 2 * np.pi / 60
-    kw = dict(load_torque_n_m=100.0, rigid_body=rigid_body)
+    kw = dict(load_torque_n_m=100.0, rigid_body=rigid_body, parametric=False)   # the time-invariant solvers
     direct = forced_response(model, speeds, excitation, "direct", **kw)
     fast = forced_response(model, speeds, excitation, "reduced", **kw)
     assert fast.harmonic_names == direct.harmonic_names and len(direct.harmonic_names) >= 2

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
-from gear_rig.analysis import ritz
+from gear_rig.analysis import periodic, ritz
 from gear_rig.analysis.modal import modal_analysis, undamped_basis
 from gear_rig.model.assembly import Model
 from gear_rig.model.excitation import HarmonicLoad, harmonic_loads, mesh_input_matrices
@@ -53,7 +53,9 @@ _CHUNK = 32
 class ForcedResponse:
     """Phasors indexed [speed, harmonic, ...]: displacement [S, H, n_dof] (m or rad), mesh_force [S, H, n_mesh] (N).
 
-    frequencies_rad_s[S, H] is each harmonic's excitation frequency; signals are Re(X e^{i w t}).
+    frequencies_rad_s[S, H] is each harmonic's excitation frequency; signals are Re(X e^{i w t}). parametric: the
+    harmonics are the lines of the harmonic balance of the rig's time-varying meshes (gear_rig.analysis.periodic),
+    convergence their largest change (relative to the largest mesh-force line) with a wider line set, if checked.
     """
 
     input_speeds_rad_s: np.ndarray
@@ -64,6 +66,8 @@ class ForcedResponse:
     mesh_force: np.ndarray
     mesh_names: tuple[str, ...]
     method: str
+    parametric: bool = False
+    convergence: float | None = None
 
     @property
     def frequencies_rad_s(self) -> np.ndarray:
@@ -284,18 +288,41 @@ def _dropped_flexibility(model: Model, nb: int) -> np.ndarray:
 def forced_response(model: Model, input_speeds_rad_s, excitation: str = "both", method: str = "reduced",
                     n_modes: int | None = None, basis_size: int | None = None, load_torque_n_m: float = 0.0,
                     mesh_eccentricity: bool = True, static_correction: bool = True,
-                    rigid_body: str = "free") -> ForcedResponse:
+                    rigid_body: str = "free", parametric: bool | None = None, mesh_tables: list | None = None,
+                    tooth_errors: bool = True, mesh_orders: int | None = None, convergence: bool = False
+                    ) -> ForcedResponse:
     """Steady-state response at each input speed (rad/s, non-zero, one sign) to 'unbalance', 'te' or 'both'.
 
     load_torque_n_m: output load torque (N m) for the loaded TE. n_modes, basis_size, static_correction: for
     method 'modal' (static_correction adds the quasi-static part of the dropped modes; the seed has none).
     rigid_body: 'free' (default: the train is free in torsion) or 'prescribed' (the rigid-body rotation is
     imposed; the response lies in the elastic subspace, as in the time-domain engine): see the module doc.
+    parametric: solve the rig's time-varying (contact, potential-energy) meshes by harmonic balance
+    (gear_rig.analysis.periodic; None = whenever the rig has such meshes), with their tables `mesh_tables` (the
+    engine's, for its tooth errors; None = the ideal pairs), tooth_errors (the tables' errors in the 'te' forcing),
+    mesh_orders (lines up to this x the highest mesh frequency) and convergence (re-solve the fastest speed on a
+    wider line set and report the change). False = each mesh at its mean stiffness with the loaded TE linearised
+    (first order in the stiffness fluctuation; the only form 'modal' takes).
     """
     if rigid_body not in ("free", "prescribed"):
         raise ValueError(f"rigid_body must be 'free' or 'prescribed', got {rigid_body!r}")
+    if method not in ("direct", "reduced", "modal"):
+        raise ValueError(f"method must be 'direct', 'reduced' or 'modal', got {method!r}")
     prescribed = rigid_body == "prescribed"
     speeds = np.atleast_1d(np.asarray(input_speeds_rad_s, dtype=float))
+    if parametric is None:
+        parametric = bool(periodic.parametric_meshes(model)) and method != "modal"
+    if parametric:
+        if method == "modal":
+            raise ValueError("method 'modal' superposes the modes of a time-invariant model; the time-varying "
+                             "meshes take 'reduced' or 'direct' (or parametric=False: their mean stiffness)")
+        _loads_by_sign(model, speeds, excitation, load_torque_n_m, mesh_eccentricity)     # checks the speeds
+        orders, n_rev, names, _, X, Fm, change = periodic.periodic_response(
+            model, speeds, excitation, load_torque_n_m, method, prescribed, mesh_eccentricity, mesh_tables,
+            tooth_errors, mesh_orders or periodic.MESH_ORDERS, convergence=convergence)
+        ratios = np.array([float(n / n_rev) for n in orders])
+        return ForcedResponse(speeds, names, (excitation,) * len(names), ratios, X, Fm,
+                              tuple(m.name for m in model.train.meshes), method, True, change)
     loads = _loads_by_sign(model, speeds, excitation, load_torque_n_m, mesh_eccentricity)
     ratios = np.array([h.frequency_ratio for h in loads])
     F = _force_phasors(model, speeds, loads)
@@ -305,10 +332,8 @@ def forced_response(model: Model, input_speeds_rad_s, excitation: str = "both", 
         X = _direct(model, speeds, ratios, F, prescribed)
     elif method == "reduced":
         X = _reduced(model, speeds, loads, F, prescribed)
-    elif method == "modal":
-        X = _modal(model, speeds, ratios, F, n_modes, basis_size, static_correction, prescribed)
     else:
-        raise ValueError(f"method must be 'direct', 'reduced' or 'modal', got {method!r}")
+        X = _modal(model, speeds, ratios, F, n_modes, basis_size, static_correction, prescribed)
     mesh_force = _mesh_forces(model, speeds, loads, ratios, X)
     return ForcedResponse(speeds, tuple(h.name for h in loads), tuple(h.kind for h in loads), ratios, X,
                           mesh_force, tuple(m.name for m in model.train.meshes), method)

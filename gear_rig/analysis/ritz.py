@@ -79,9 +79,11 @@ def kept_count(spec: ModalSpectrum, max_frequency_rad_s: float, cutoff_factor: f
 
 
 def ritz_basis(model, spec: ModalSpectrum, load_shapes: np.ndarray, max_frequency_rad_s: float,
-               prescribed: bool = False, cutoff_factor: float = _CUTOFF_FACTOR) -> RitzBasis:
+               prescribed: bool = False, cutoff_factor: float = _CUTOFF_FACTOR,
+               second_order: bool = True) -> RitzBasis:
     """The Ritz basis of the module docstring for loads `load_shapes` [n_dof, k] (complex allowed) up to
-    max_frequency_rad_s; prescribed: without the rigid-body modes (the response in the elastic subspace)."""
+    max_frequency_rad_s; prescribed: without the rigid-body modes (the response in the elastic subspace);
+    second_order: with the R M R S and R C R S vectors."""
     nb = kept_count(spec, max_frequency_rad_s, cutoff_factor)
     first = spec.rigid_body_modes if prescribed else 0
     kept = spec.shapes[:, first:nb]
@@ -96,8 +98,10 @@ def ritz_basis(model, spec: ModalSpectrum, load_shapes: np.ndarray, max_frequenc
         # coordinates in the dropped modes (M-orthonormal): R S = dropped @ Y1 with Y1 = (dropped^T S) / w2, and the
         # second-order vectors R M R S = dropped @ (Y1 / w2) and R C R S (the dropped modes' inertia and damping)
         Y1 = _orthonormal((dropped.T @ S) / w2d[:, None])
-        Y2 = np.hstack([Y1 / w2d[:, None], (dropped.T @ (model.C @ (dropped @ Y1))) / w2d[:, None]])
-        Y = _orthonormal(np.hstack([Y1, Y2]))
+        Y = Y1
+        if second_order:
+            Y2 = np.hstack([Y1 / w2d[:, None], (dropped.T @ (model.C @ (dropped @ Y1))) / w2d[:, None]])
+            Y = _orthonormal(np.hstack([Y1, Y2]))
         if Y.shape[1]:
             _, W = np.linalg.eigh((Y.T * w2d) @ Y)     # diagonalise the static block's own stiffness (pseudo-modes)
             V = np.hstack([kept, dropped @ (Y @ W)])

@@ -16,6 +16,8 @@ from gear_rig.cli.common import (
 )
 from gear_rig.errors import ConfigError
 
+DEFAULT_TORQUE_N_M = 100.0   # the stated load of the transmission-error response when --torque is not given
+
 
 def register(sub) -> None:
     p = sub.add_parser("response", help="steady-state forced response: dynamic mesh force and gear amplitudes "
@@ -31,8 +33,16 @@ def register(sub) -> None:
                    help="modal superposition with this many complex modes (default: fast reduced solver)")
     p.add_argument("--method", choices=("reduced", "direct", "modal"), default=None,
                    help="solver (default reduced; modal when --modes is given)")
-    p.add_argument("--torque", type=float, default=0.0, metavar="N_M",
-                   help="output load torque (N m) for the loaded TE (default 0)")
+    p.add_argument("--torque", type=float, default=None, metavar="N_M",
+                   help=f"output load torque (N m) for the loaded TE (default {DEFAULT_TORQUE_N_M:g}, stated in the "
+                        "output)")
+    p.add_argument("--instance-seed", type=int, default=None, metavar="N",
+                   help="include gearbox N's ISO 1328 tooth errors, drawn by the engine's code (the gearbox of "
+                        "`simulate --instance-seed N`; simulate's default is 0): lines at shaft orders around every "
+                        "mesh frequency; default: ideal teeth, as the output says")
+    p.add_argument("--mesh-orders", type=positive_int, default=None, metavar="K",
+                   help="harmonic balance of time-varying meshes: lines up to K x the highest mesh frequency "
+                        "(default 8; the output states how far the lines changed with a wider set)")
     p.add_argument("--json", action="store_true", help="print only JSON on stdout")
     p.add_argument("--plot", metavar="PNG", help="draw mesh force and gear amplitude versus speed (and orbits)")
     p.add_argument("--orbits", type=float, metavar="RPM", help="also compute gear-centre orbits at this speed")
@@ -82,13 +92,52 @@ def _peak_lines(peaks) -> list:
             for label, amp, p in lines]
 
 
+def _tables(model, args):
+    """The engine's tables of the rig's contact meshes for gearbox --instance-seed (their tooth errors), or None
+    when the rig has no time-varying meshes."""
+    from gear_rig.analysis.periodic import parametric_meshes
+    if not parametric_meshes(model):
+        return None
+    if args.instance_seed is not None and args.instance_seed < 0:
+        raise ConfigError(f"--instance-seed must be >= 0, got {args.instance_seed}")
+    from gear_rig.engine import EngineSettings
+    from gear_rig.engine.mesh_tables import build_mesh_tables
+    settings = EngineSettings(instance_seed=args.instance_seed or 0, tooth_errors=args.instance_seed is not None)
+    return [t for t in build_mesh_tables(model, settings) if t.model == 1]
+
+
+def _complex(z) -> list:
+    return [[float(v.real), float(v.imag)] for v in np.ravel(z)]
+
+
+def _lines_json(model, res) -> list:
+    """Every harmonic's complex 0-peak amplitude per speed (signal Re(X e^{i w t}), [re, im] pairs): the mesh
+    forces and each gear and disk centre's x, y, z."""
+    out = []
+    for h, name in enumerate(res.harmonic_names):
+        bodies = {}
+        for b in model.config.rigid_bodies:
+            d = model.gear_dofs(b.name)
+            bodies[b.name] = {axis: _complex(res.displacement[:, h, int(d[i])]) for i, axis in enumerate("xyz")}
+        out.append({"name": name, "input_order": float(res.frequency_ratios[h]),
+                    "mesh_force_n": {m: _complex(res.mesh_force[:, h, k]) for k, m in enumerate(res.mesh_names)},
+                    "displacement_m": bodies})
+    return out
+
+
 def run(args) -> int:
     from gear_rig.analysis.response import forced_response, gear_amplitudes_m, orbit, response_peaks
     rpm = _speeds(args)
     model = load_model(args)
     method = args.method or ("modal" if args.modes else "reduced")
-    kw = {"method": method, "n_modes": args.modes, "load_torque_n_m": args.torque}
-    res = forced_response(model, rpm * RPM_TO_RAD_S, args.excitation, **kw)
+    torque = DEFAULT_TORQUE_N_M if args.torque is None else args.torque
+    tables = _tables(model, args) if method != "modal" else None
+    kw = {"method": method, "n_modes": args.modes, "load_torque_n_m": torque}
+    if tables is not None:
+        kw.update(mesh_tables=tables, tooth_errors=args.instance_seed is not None, mesh_orders=args.mesh_orders)
+    elif method == "modal":
+        kw.update(parametric=False)
+    res = forced_response(model, rpm * RPM_TO_RAD_S, args.excitation, convergence=tables is not None, **kw)
     peaks = response_peaks(model, res) if len(rpm) >= 3 else ()
     force = res.mesh_force_amplitude_n()
     gears = {b.name: {k: v.tolist() for k, v in gear_amplitudes_m(model, res, b.name).items()}
@@ -97,19 +146,26 @@ def run(args) -> int:
     if args.orbits is not None:
         one = forced_response(model, [args.orbits * RPM_TO_RAD_S], args.excitation, **kw)
         orbits = tuple(orbit(model, one, g.name, 0) for g in model.config.gears)
+    load = _load_statement(args, torque, tables, res)
     if args.json:
         out = {"speeds_rpm": rpm.tolist(), "excitation": args.excitation, "method": method,
-               "amplitudes": "0-peak", "harmonics": list(res.harmonic_names),
+               "amplitudes": "0-peak", "load_torque_n_m": torque, "load": load,
+               "harmonics": list(res.harmonic_names),
                "mesh_force_n": {m: force[:, k].tolist() for k, m in enumerate(res.mesh_names)},
-               "gear_amplitude_m": gears,
+               "gear_amplitude_m": gears, "lines": _lines_json(model, res),
                "peaks": [_peak_json(p) for p in peaks]}
+        if res.convergence is not None:
+            out["line_set_change"] = res.convergence
         if orbits:
             out["orbits"] = {o.body: {"rpm": args.orbits, "time_s": o.time_s.tolist(), "x_m": o.x_m.tolist(),
                                       "y_m": o.y_m.tolist()} for o in orbits}
         emit_json(out)
     else:
+        names = res.harmonic_names
+        shown = ", ".join(names[:12]) + (f", ... ({len(names)} lines)" if len(names) > 12 else "")
         print(f"{model.config.name}: {args.excitation} response, {len(rpm)} speeds {rpm[0]:g}..{rpm[-1]:g} rpm, "
-              f"method {method}, harmonics: {', '.join(res.harmonic_names) or 'none'} (amplitudes 0-peak)")
+              f"method {method}, harmonics: {shown or 'none'} (amplitudes 0-peak)")
+        print(f"  {load}")
         for k, m in enumerate(res.mesh_names):
             i = int(np.argmax(force[:, k])) if len(rpm) else 0
             print(f"  {m}: max dynamic mesh force {force[i, k]:.4g} N at {rpm[i]:.0f} rpm")
@@ -127,3 +183,21 @@ def run(args) -> int:
                 parts[ex] = forced_response(model, rpm * RPM_TO_RAD_S, ex, **kw)
         save_figure(response_figure(model, res, parts, orbits), args.plot)
     return 0
+
+
+def _load_statement(args, torque: float, tables, res) -> str:
+    """One line that says what loads the response: the torque (stated when it is the default), the teeth."""
+    if args.excitation == "unbalance":
+        text = "unbalance and eccentricity only (no load torque, no transmission error)"
+    else:
+        given = "--torque" if args.torque is not None else "the default; --torque N_M to change"
+        text = f"load torque {torque:g} N m ({given})"
+        if tables is not None:
+            text += ("; ideal teeth: no ISO 1328 tooth errors (--instance-seed N adds gearbox N's, the engine's "
+                     "draw)" if args.instance_seed is None else
+                     f"; the ISO 1328 tooth errors of gearbox {args.instance_seed} (--instance-seed)")
+    if res.parametric:
+        change = f", lines changed by {res.convergence:.2g} of the largest with a wider set" \
+            if res.convergence is not None else ""
+        text += f"; time-varying meshes by harmonic balance{change}"
+    return text

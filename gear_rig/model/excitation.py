@@ -265,12 +265,14 @@ def _phasor(s: float, phase_rad: float) -> complex:
 
 
 def harmonic_loads(model: Model, excitation: str = "both", load_torque_n_m: float = 0.0,
-                   input_direction: float = 1.0, mesh_eccentricity: bool = True) -> tuple[HarmonicLoad, ...]:
+                   input_direction: float = 1.0, mesh_eccentricity: bool = True,
+                   parametric: frozenset = frozenset()) -> tuple[HarmonicLoad, ...]:
     """Steady harmonics of the chosen excitation ('unbalance', 'te' or 'both'); equal frequencies merged.
 
     'unbalance' = each shaft's 1x: F_w of its unbalanced bodies plus (mesh_eccentricity) the F^1 mesh terms
     of its eccentric gears. 'te' = each mesh's geometric TE orders and the loaded TE (order 1) at
-    `load_torque_n_m`. input_direction: sign of the input speed (+1 counter-clockwise).
+    `load_torque_n_m`. input_direction: sign of the input speed (+1 counter-clockwise). parametric: indices of
+    meshes whose stiffness fluctuation is solved as such (gear_rig.analysis.periodic): no linearised loaded TE.
     """
     if excitation not in ("unbalance", "te", "both"):
         raise ValueError(f"excitation must be 'unbalance', 'te' or 'both', got {excitation!r}")
@@ -303,10 +305,10 @@ def harmonic_loads(model: Model, excitation: str = "both", load_torque_n_m: floa
                 d = orders.setdefault(order, [0j, 0j])
                 d[0] += amp * _phasor(s, ph)
                 d[1] += amp * _phasor(s, ph)
-            if m.stiffness_ratio_pp and load_torque_n_m:
+            if m.stiffness_ratio_pp and load_torque_n_m and k not in parametric:
                 f0 = m.force_per_load_torque_per_m * load_torque_n_m
                 orders.setdefault(1, [0j, 0j])[0] += -f0 / m.stiffness_n_per_m * 0.5 * m.stiffness_ratio_pp
-            if m.stiffness_harmonics and load_torque_n_m:
+            if m.stiffness_harmonics and load_torque_n_m and k not in parametric:
                 p0 = m.force_per_load_torque_per_m * load_torque_n_m / m.stiffness_n_per_m
                 for order, amp, psi in m.stiffness_harmonics:
                     orders.setdefault(order, [0j, 0j])[0] += -p0 * amp * _phasor(s, psi)
