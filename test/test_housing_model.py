@@ -73,7 +73,8 @@ def test_grounded_rig_reproduces_the_model_before_the_housing(housing):
     """test/data/grounded_reference_183406a.npz holds the linear rig's matrices and analyses computed by the code
     before the housing existed (commit 183406a, scripts/make_grounded_reference.py). M, K, G and the mesh vectors
     are elementwise arithmetic and must match bit for bit; C, alpha, beta and the analyses go through LAPACK (the
-    Rayleigh fit's eigen-solution), whose last bits may differ between machines, so they get 1e-12."""
+    Rayleigh fit's eigen-solution), whose last bits may differ between machines, so they get 1e-12. C differs by the
+    intended change of issue 20 (alpha off the rigid rotation), which the test applies to the reference."""
     d = linear_dict()
     if housing is not None:
         d["housing"] = housing
@@ -81,7 +82,11 @@ def test_grounded_rig_reproduces_the_model_before_the_housing(housing):
     ref = np.load(REFERENCE)
     for name in ("M", "K", "G", "mesh_vectors"):
         assert np.array_equal(getattr(m, name), ref[name]), name
-    np.testing.assert_allclose(m.C, ref["C"], rtol=0, atol=1e-12 * np.max(np.abs(ref["C"])))
+    # issue 20 item 7, the one intended change: alpha no longer damps the rigid-body rotation, alpha M -> alpha (M -
+    # M N N^T M) with N the rigid-body modes (M-orthonormal); everything else, elastic damping included, is as then
+    MN = m.M @ rigid_body_modes(m)
+    want_C = ref["C"] - float(ref["alpha"]) * (MN @ MN.T)
+    np.testing.assert_allclose(m.C, want_C, rtol=0, atol=1e-12 * np.max(np.abs(ref["C"])))
     assert m.rayleigh_alpha_per_s == pytest.approx(float(ref["alpha"]), rel=1e-12)
     assert m.rayleigh_beta_s == pytest.approx(float(ref["beta"]), rel=1e-12)
     for rpm in (0, 6000):
