@@ -1,4 +1,10 @@
-"""Time the forced response on the default rig: 500 speeds, unbalance + TE, against a naive baseline.
+"""Time the forced response on the default rig, 500 speeds 100-10000 rpm, unbalance + TE at 100 N m, next to
+baselines in the same run:
+- the time-invariant solve (each mesh at its mean stiffness, parametric=False): reduced (the Ritz basis with
+  static correction) against direct (batched numpy solves) and a naive scipy.linalg.solve per speed and harmonic;
+- the harmonic balance of the contact meshes (the default for this rig): reduced (Ritz receptance, one
+  state-space eigen-solution per speed) against direct (the full model at every line), the latter extrapolated
+  from 20 speeds.
 
 Run: .venv/bin/python scripts/bench_response.py  (OMP_NUM_THREADS=1 gives steadier numbers on a busy machine)
 """
@@ -38,15 +44,20 @@ def main():
                 Z = model.K - w**2 * model.M + 1j * w * (model.C + om * model.G)
                 scipy.linalg.solve(Z, F[25 * i, h])
 
-    naive_ms = best_of(naive, 1) * len(speeds) / len(sub)
-    print(f"default rig, {model.n_dof} DOF, 500 speeds x {len(loads)} harmonics (unbalance + TE)")
-    print(f"  naive (scipy.linalg.solve per speed per harmonic, extrapolated): {naive_ms:8.0f} ms")
-    print(f"  reduced (default):                                               "
-          f"{best_of(lambda: forced_response(model, speeds, 'both', 'reduced', load_torque_n_m=100.0)):8.0f} ms")
-    d = best_of(lambda: forced_response(model, sub, "both", "direct", load_torque_n_m=100.0), 1) * 25
+    lti = dict(load_torque_n_m=100.0, parametric=False)
+    print(f"default rig, {model.n_dof} DOF, 500 speeds, unbalance + TE at 100 N m")
+    print(f"time-invariant (mean mesh stiffness, {len(loads)} harmonics):")
+    print(f"  naive (scipy.linalg.solve per speed per harmonic, extrapolated): {best_of(naive, 1) * 25:8.0f} ms")
+    print(f"  reduced (Ritz basis with static correction):                    "
+          f"{best_of(lambda: forced_response(model, speeds, 'both', 'reduced', **lti), 2):8.0f} ms")
+    d = best_of(lambda: forced_response(model, sub, "both", "direct", **lti), 1) * 25
     print(f"  direct (batched numpy solve, extrapolated from 20 speeds):       {d:8.0f} ms")
-    m = best_of(lambda: forced_response(model, sub, "both", "modal", n_modes=20, load_torque_n_m=100.0), 1) * 25
-    print(f"  modal, 20 complex modes (extrapolated from 20 speeds):           {m:8.0f} ms")
+    hb = forced_response(model, sub[:1], "both", "reduced", load_torque_n_m=100.0)
+    print(f"harmonic balance of the contact meshes ({len(hb.harmonic_names)} lines, the default):")
+    print(f"  reduced (Ritz receptance, modal per speed):                     "
+          f"{best_of(lambda: forced_response(model, speeds, 'both', 'reduced', load_torque_n_m=100.0), 1):8.0f} ms")
+    d = best_of(lambda: forced_response(model, sub, "both", "direct", load_torque_n_m=100.0), 1) * 25
+    print(f"  direct (the full model at every line, extrapolated from 20):     {d:8.0f} ms")
 
 
 if __name__ == "__main__":

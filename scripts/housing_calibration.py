@@ -53,7 +53,7 @@ def main() -> None:
     print(f"G{args.grade:g} at {args.rpm:g} rpm input: permissible residual unbalance per rotor (ISO 21940-11): "
           + ", ".join(f"{s} {u * 1e6:.1f} g mm" for s, u in U.items()))
     balanced = assemble(with_balance_grade(cfg, args.grade, speed))
-    res = forced_response(balanced, [speed], "unbalance", "direct", mesh_eccentricity=False)
+    res = forced_response(balanced, [speed], "unbalance", "direct", mesh_eccentricity=False, parametric=False)
     print(f"1x housing velocity, RMS over the lines {', '.join(res.harmonic_names)} [mm/s], x y z:")
     worst = 0.0
     for b in cfg.bearings:
@@ -63,7 +63,7 @@ def main() -> None:
     print(f"largest radial (x, y) level at the bearing points: {worst:.2f} mm/s RMS")
     if args.sweep or args.plot:
         rpm = np.arange(500.0, 6001.0, 250.0)
-        res = forced_response(balanced, rpm * RPM, "unbalance", "direct", mesh_eccentricity=False)
+        res = forced_response(balanced, rpm * RPM, "unbalance", "direct", mesh_eccentricity=False, parametric=False)
         top = np.max([point_velocity_rms_m_s(balanced, res, b.name)[:, :2].max(axis=1) for b in cfg.bearings], axis=0)
         print("largest radial level vs input speed (unbalance fixed at the check speed's) [rpm: mm/s RMS]:")
         print("  " + " ".join(f"{r:.0f}: {v * 1e3:.2f}" for r, v in zip(rpm, top, strict=True)))
@@ -77,7 +77,7 @@ def _plot(args, cfg, balanced, speed, mount_hz) -> None:
     import matplotlib.pyplot as plt
 
     rpm = np.linspace(500.0, 6000.0, 441)
-    res = forced_response(balanced, rpm * RPM, "unbalance", "direct", mesh_eccentricity=False)
+    res = forced_response(balanced, rpm * RPM, "unbalance", "direct", mesh_eccentricity=False, parametric=False)
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for b in cfg.bearings[:2]:
         v = point_velocity_rms_m_s(balanced, res, b.name) * 1e3

@@ -16,6 +16,11 @@ Solvers (`method`):
   default when n_modes is None, else 3 n_modes + 30 like QR damped), right and left (rows of V^-1)
   eigenvectors; rigid-body coordinates that no damping or gyroscopic term couples are solved exactly.
   With all modes it equals 'direct'.
+Time-varying meshes (contact meshes with the potential-energy tooth stiffness): by default the equation above is
+not the model; the parametrically excited steady state is solved by harmonic balance (gear_rig.analysis.periodic,
+.harmonic_balance), whose lines are the harmonics (names of mesh harmonics, shaft orders or input orders), with
+the load torque as a static line and, through the engine's tables (mesh_tables=), an instance's tooth errors;
+parametric=False keeps the mean-stiffness solve with the loaded TE to first order (the only form of 'modal').
 Amplitudes are 0-peak. Where harmonics of different frequencies add, the amplitude reported is the sum of
 their magnitudes (the peak the signal reaches when their phases line up); harmonics of equal frequency are
 merged into one before solving, so they interfere correctly.

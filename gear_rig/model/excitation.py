@@ -32,6 +32,8 @@ with Bk[:, k] = k_k a_k and Bc[:, k] = c_k a_k (`mesh_input_matrices`). delta_k 
   parametric force -a (k(t) - k0) p0 written as a displacement through Bk only: it has NO damping path, so
   delta_dot returned by `mesh_displacement_signals` excludes it (the tooth force above stays exact to first
   order: F_k = k0 p_dyn + c p_dyn' + (k(t) - k0) p0 - k0 delta_geo - c delta_geo').
+(The frequency domain solves the time-varying contact meshes exactly, by harmonic balance: gear_rig.analysis.periodic;
+this first-order form serves the linear meshes and `parametric=False`.)
 F0 = torque on the driven gear's shaft / its torsional lever arm in the mesh vector, r_b cos(b) (b = beta_b for the
 consistent element, beta for `paper`: gear_rig.model.elements.mesh); the load torque acts on
 `load_shaft`, and a mesh carries torque only when its driven shaft lies on the path from input to load shaft
