@@ -59,6 +59,8 @@ def test_sweep_grid_diagonal_equals_sweep():
 @pytest.mark.parametrize("args, message", [
     (["modal", "/nonexistent/rig.yaml"], "cannot read rig file"),
     (["sweep", "--mesh-stiffness", "1e9", "1e6", "4"], "0 < LO < HI"),
+    (["response", "--rpm", "100", "10000", "500", "--instance-seed", "0"], "fewer speeds or fewer mesh orders"),
+    (["response", "--rpm", "100", "10000", "5", "--instance-seed", "-1"], "--instance-seed must be >= 0"),
 ])
 def test_errors_are_one_line_without_traceback(args, message):
     proc = gear_rig(*args, check=False)

@@ -30,6 +30,7 @@ import numpy as np
 
 from gear_rig.analysis import ritz
 from gear_rig.analysis.harmonic_balance import DirectReceptance, MeshModulation, RitzReceptance, solve_periodic
+from gear_rig.errors import ConfigError
 from gear_rig.model.excitation import HarmonicLoad, harmonic_loads, load_shaft, mesh_input_matrices
 from gear_rig.model.rigid import elastic_modes
 
@@ -39,6 +40,7 @@ CUTOFF_FACTOR = 1.5       # the Ritz basis keeps the modes below this x the high
 SECOND_ORDER = False      # the Ritz basis without its second-order vectors (measured accuracy in the tests)
 IDEAL_POINTS_PER_PITCH = 256   # the ideal pair's stiffness table (linear between its points, as the engine's 64)
 _RATIO_DENOMINATOR = 100000
+MAX_PHASORS = 40_000_000   # displacement phasors a response keeps (640 MB)
 
 
 def parametric_meshes(model) -> tuple[int, ...]:
@@ -248,6 +250,11 @@ def _solve_speeds(model, speeds, excitation, load_torque_n_m, method, prescribed
         forcing |= {int(n) for n, c in zip(mod.orders, mod.error_force, strict=True) if etop and abs(c) > 0}
     lines = line_set(forcing, offsets, hops, n_max)
     pos = np.flatnonzero(lines > 0)
+    size = len(speeds) * len(pos) * model.n_dof
+    if size > MAX_PHASORS:
+        raise ConfigError(f"the harmonic balance would keep {len(speeds)} speeds x {len(pos)} lines x {model.n_dof} "
+                          f"DOF = {size:.3g} phasors ({16 * size / 1e9:.1f} GB), more than {MAX_PHASORS:.0e}: "
+                          f"fewer speeds or fewer mesh orders (the tooth errors put a line at every order)")
     where = {int(n): i for i, n in enumerate(lines)}
     shapes = [np.asarray(model.mesh_vectors).T]
     for h in loads:
