@@ -1,6 +1,7 @@
 """The `gear-rig` command line, run as a user would: JSON contracts, plots, clean errors."""
 
 import json
+import math
 import subprocess
 import sys
 
@@ -58,6 +59,8 @@ def test_sweep_grid_diagonal_equals_sweep():
 @pytest.mark.parametrize("args, message", [
     (["modal", "/nonexistent/rig.yaml"], "cannot read rig file"),
     (["sweep", "--mesh-stiffness", "1e9", "1e6", "4"], "0 < LO < HI"),
+    (["response", "--rpm", "100", "10000", "500", "--instance-seed", "0"], "fewer speeds or fewer mesh orders"),
+    (["response", "--rpm", "100", "10000", "5", "--instance-seed", "-1"], "--instance-seed must be >= 0"),
 ])
 def test_errors_are_one_line_without_traceback(args, message):
     proc = gear_rig(*args, check=False)
@@ -122,3 +125,45 @@ def test_response_of_a_rotor_without_gears_reports_its_resonance(tmp_path):
     text = gear_rig("response", str(path), "--excitation", "unbalance", "--rpm", str(0.5 * f1_rpm),
                     str(1.5 * f1_rpm), "101").stdout
     assert "peak disk x, y at" in text and "-> mode 1" in text
+
+
+def test_modal_of_an_undamped_rig_prints_zero_damping_not_minus_zero(tmp_path):
+    """An undamped rotor's modes have zeta = 0 exactly: the eigen-solve's round-off (|zeta| ~ 1e-13, of either sign)
+    neither prints as -0.0000 nor reaches the JSON."""
+    path = tmp_path / "undamped.yaml"
+    path.write_text(to_yaml(single_shaft_dict(bearings=[bearing("a", 0, 1e8), bearing("b", 20, 1e8)])))
+    for method in ("reduced", "full"):
+        text = gear_rig("modal", str(path), "--speed-rpm", "3000", "--method", method).stdout
+        assert "-0.0000" not in text and " 0.0000 " in text
+        out = json.loads(gear_rig("modal", str(path), "--speed-rpm", "3000", "--method", method, "--json").stdout)
+        assert all(m["damping_ratio"] == 0.0 for m in out["modes"])
+
+
+def test_te_response_of_the_default_rig_states_its_load_and_is_not_empty():
+    """Issue 19 item 13: without --torque the TE response took 0 N m and printed 'harmonics: none' and 0 N. It now
+    takes a stated default load (100 N m) and says it, and the harmonic balance of the contact meshes has lines."""
+    text = gear_rig("response", "--excitation", "te", "--rpm", "2000", "3000", "3").stdout
+    assert "harmonics: none" not in text
+    assert "load torque 100 N m (the default; --torque N_M to change)" in text
+    assert "ideal teeth: no ISO 1328 tooth errors (--instance-seed N adds" in text
+    forces = [float(line.split("force")[1].split("N")[0]) for line in text.splitlines() if "max dynamic mesh" in line]
+    assert len(forces) == 2 and min(forces) > 1.0
+
+
+def test_response_json_gives_every_harmonics_complex_amplitude_and_the_tooth_errors_of_an_instance():
+    """Issue 20 items 2-3: --json lists each line's complex 0-peak amplitude per speed for every mesh and body
+    (their magnitudes summed are the reported amplitudes), and --instance-seed adds that gearbox's tooth errors: the
+    lines at shaft orders around the mesh frequencies, different for another gearbox."""
+    ideal = json.loads(gear_rig("response", "--excitation", "te", "--rpm", "3000", "3000", "1", "--json").stdout)
+    assert "ideal teeth" in ideal["load"] and ideal["load_torque_n_m"] == 100.0
+    lines = ideal["lines"]
+    assert [x["name"] for x in lines] == ideal["harmonics"]
+    total = sum(math.hypot(*x["mesh_force_n"]["mesh12"][0]) for x in lines)
+    assert total == pytest.approx(ideal["mesh_force_n"]["mesh12"][0], rel=1e-9)
+    gear1_z = sum(math.hypot(*x["displacement_m"]["gear1"]["z"][0]) for x in lines)
+    assert gear1_z == pytest.approx(ideal["gear_amplitude_m"]["gear1"]["z"][0], rel=1e-9)
+    a, b = (json.loads(gear_rig("response", "--excitation", "te", "--rpm", "3000", "3000", "1", "--json",
+                                "--instance-seed", seed).stdout) for seed in ("0", "1"))
+    assert "tooth errors of gearbox 0" in a["load"] and len(a["lines"]) > 10 * len(lines)
+    assert any(" x" not in x["name"] for x in a["lines"])          # sidebands: not a mesh harmonic
+    assert a["mesh_force_n"]["mesh12"] != b["mesh_force_n"]["mesh12"]

@@ -6,14 +6,22 @@ w_h = r_h |Omega_in| and a force phasor F_h; at each input speed Omega_in (rad/s
 K(Omega_in) = K + Omega_in^2 centripetal_K (planetary stages' centripetal terms, `Model.stiffness_at`).
 Solvers (`method`):
 - 'direct': that equation on the full model, batched over speeds (exact).
-- 'reduced' (default, fast): projected on the undamped modes below a cut-off (8x the highest excitation
-  frequency, at least 30 modes) with C and G kept as full projected matrices, plus the static (residual
-  flexibility) correction of the dropped modes. Agrees with 'direct' to ~3e-4 of the peak (default rig).
+- 'reduced' (default, fast): per harmonic and chunk of speeds, a Ritz basis of the undamped modes below 2.5x the
+  chunk's highest frequency plus the static-correction vectors of the harmonic's load shapes and of the
+  non-proportional dampers, with their second-order (inertia, damping) continuation, M-orthonormal, K, C, G
+  projected in full (`gear_rig.analysis.ritz`). Against 'direct' over 100-10000 rpm, every harmonic, mesh forces and
+  gear and housing amplitudes in x, y, z, each relative to its curve's peak: <= 2e-6 (unbalance) and 4e-5 (TE) on
+  the default rig, likewise on the motor rig (test_response.py, `scripts/bench_response.py`).
 - 'modal': superposition of `n_modes` complex modes of the damped gyroscopic system at each speed (the
   seed's method, which superposes 20): state-space eigenproblem on `basis_size` undamped modes (all by
   default when n_modes is None, else 3 n_modes + 30 like QR damped), right and left (rows of V^-1)
   eigenvectors; rigid-body coordinates that no damping or gyroscopic term couples are solved exactly.
   With all modes it equals 'direct'.
+Time-varying meshes (contact meshes with the potential-energy tooth stiffness): by default the equation above is
+not the model; the parametrically excited steady state is solved by harmonic balance (gear_rig.analysis.periodic,
+.harmonic_balance), whose lines are the harmonics (names of mesh harmonics, shaft orders or input orders), with
+the load torque as a static line and, through the engine's tables (mesh_tables=), an instance's tooth errors;
+parametric=False keeps the mean-stiffness solve with the loaded TE to first order (the only form of 'modal').
 Amplitudes are 0-peak. Where harmonics of different frequencies add, the amplitude reported is the sum of
 their magnitudes (the peak the signal reaches when their phases line up); harmonics of equal frequency are
 merged into one before solving, so they interfere correctly.
@@ -41,21 +49,22 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
+from gear_rig.analysis import periodic, ritz
 from gear_rig.analysis.modal import modal_analysis, undamped_basis
 from gear_rig.model.assembly import Model
 from gear_rig.model.excitation import HarmonicLoad, harmonic_loads, mesh_input_matrices
 from gear_rig.model.rigid import elastic_modes, undamped_modes
 
 _CHUNK = 32
-_CUTOFF_FACTOR = 8.0
-_MIN_BASIS = 30
 
 
 @dataclass(frozen=True)
 class ForcedResponse:
     """Phasors indexed [speed, harmonic, ...]: displacement [S, H, n_dof] (m or rad), mesh_force [S, H, n_mesh] (N).
 
-    frequencies_rad_s[S, H] is each harmonic's excitation frequency; signals are Re(X e^{i w t}).
+    frequencies_rad_s[S, H] is each harmonic's excitation frequency; signals are Re(X e^{i w t}). parametric: the
+    harmonics are the lines of the harmonic balance of the rig's time-varying meshes (gear_rig.analysis.periodic),
+    convergence their largest change (relative to the largest mesh-force line) with a wider line set, if checked.
     """
 
     input_speeds_rad_s: np.ndarray
@@ -66,6 +75,8 @@ class ForcedResponse:
     mesh_force: np.ndarray
     mesh_names: tuple[str, ...]
     method: str
+    parametric: bool = False
+    convergence: float | None = None
 
     @property
     def frequencies_rad_s(self) -> np.ndarray:
@@ -179,32 +190,34 @@ def _projected(model: Model, phi: np.ndarray) -> _Projected:
     return _Projected(model, phi)
 
 
-def _basis(model: Model, max_frequency_rad_s: float, prescribed: bool = False):
-    w2, phi, n_rigid = undamped_modes(model)     # rigid-body modes first, with omega2 = 0 exactly
-    cutoff = (_CUTOFF_FACTOR * max_frequency_rad_s) ** 2
-    nb = max(int(np.sum(w2 < cutoff)), min(_MIN_BASIS, len(w2)), n_rigid)
-    phd = phi[:, nb:]
-    residual = (phd / w2[nb:]) @ phd.T
-    kept = np.arange(nb) >= (n_rigid if prescribed else 0)
-    return w2[:nb][kept], phi[:, :nb][:, kept], residual
+def _load_shapes(model: Model, load: HarmonicLoad) -> np.ndarray:
+    """[n_dof, 3] complex: the force phasor of `load` at any speed is a combination of these (module doc)."""
+    Bk, Bc = mesh_input_matrices(model)
+    return np.column_stack([Bk @ load.delta, Bc @ load.delta_c, load.unbalance_shape])
 
 
-def _reduced(model: Model, speeds: np.ndarray, ratios: np.ndarray, F: np.ndarray,
+def _reduced(model: Model, speeds: np.ndarray, loads: tuple[HarmonicLoad, ...], F: np.ndarray,
              prescribed: bool = False) -> np.ndarray:
-    w2, phi, residual = _basis(model, float(np.max(ratios) * np.max(np.abs(speeds))), prescribed)
-    Cr, Gr = phi.T @ model.C @ phi, phi.T @ model.G @ phi
-    lam = np.diag(w2)
-    eye = np.eye(len(w2))
+    """Per harmonic and per chunk of speeds (ascending |Omega|), the Ritz basis with static correction of the
+    harmonic's load shapes up to the chunk's highest frequency (`gear_rig.analysis.ritz`), solved on it."""
+    spec = ritz.spectrum(model)
+    order = np.argsort(np.abs(speeds), kind="stable")
     X = np.empty_like(F)
-    for h, r in enumerate(ratios):
-        w = r * np.abs(speeds)
-        Z = lam[None] - (w**2)[:, None, None] * eye[None] + 1j * w[:, None, None] * (
-            Cr[None] + speeds[:, None, None] * Gr[None])
-        if model.centripetal_K is not None:
-            Z = Z + (speeds**2)[:, None, None] * (phi.T @ model.centripetal_K @ phi)[None]
-        eta = np.linalg.solve(Z, (F[:, h] @ phi)[..., None])[..., 0]
-        X[:, h] = eta @ phi.T
-    return X + _residual_part(model, speeds, ratios, F, residual)
+    for h, load in enumerate(loads):
+        shapes = _load_shapes(model, load)
+        for start in range(0, len(speeds), _CHUNK):
+            idx = order[start:start + _CHUNK]
+            om = speeds[idx]
+            w = load.frequency_ratio * np.abs(om)
+            basis = ritz.ritz_basis(model, spec, shapes, float(np.max(w)), prescribed)
+            m = basis.V.shape[1]
+            Z = basis.K[None] - (w**2)[:, None, None] * np.eye(m)[None] + 1j * w[:, None, None] * (
+                basis.C[None] + om[:, None, None] * basis.G[None])
+            if model.centripetal_K is not None:
+                Z = Z + (om**2)[:, None, None] * (basis.V.T @ model.centripetal_K @ basis.V)[None]
+            eta = np.linalg.solve(Z, (F[idx, h] @ basis.V)[..., None])[..., 0]
+            X[idx, h] = eta @ basis.V.T
+    return X
 
 
 def _select(s: np.ndarray, n_modes: int | None) -> np.ndarray:
@@ -291,18 +304,44 @@ def _dropped_flexibility(model: Model, nb: int) -> np.ndarray:
 def forced_response(model: Model, input_speeds_rad_s, excitation: str = "both", method: str = "reduced",
                     n_modes: int | None = None, basis_size: int | None = None, load_torque_n_m: float = 0.0,
                     mesh_eccentricity: bool = True, static_correction: bool = True,
-                    rigid_body: str = "free") -> ForcedResponse:
+                    rigid_body: str = "free", parametric: bool | None = None, mesh_tables: list | None = None,
+                    tooth_errors: bool = True, mesh_orders: int | None = None, convergence: bool = False
+                    ) -> ForcedResponse:
     """Steady-state response at each input speed (rad/s, non-zero, one sign) to 'unbalance', 'te' or 'both'.
 
     load_torque_n_m: output load torque (N m) for the loaded TE. n_modes, basis_size, static_correction: for
     method 'modal' (static_correction adds the quasi-static part of the dropped modes; the seed has none).
     rigid_body: 'free' (default: the train is free in torsion) or 'prescribed' (the rigid-body rotation is
     imposed; the response lies in the elastic subspace, as in the time-domain engine): see the module doc.
+    parametric: solve the rig's time-varying (contact, potential-energy) meshes by harmonic balance
+    (gear_rig.analysis.periodic; None = whenever the rig has such meshes), with their tables `mesh_tables` (the
+    engine's, for its tooth errors; None = the ideal pairs), tooth_errors (the tables' errors in the 'te' forcing),
+    mesh_orders (lines up to this x the highest mesh frequency) and convergence (re-solve the fastest speed on a
+    wider line set and report the change). False = each mesh at its mean stiffness with the loaded TE linearised
+    (first order in the stiffness fluctuation; the only form 'modal' takes, and a planetary rig's).
     """
     if rigid_body not in ("free", "prescribed"):
         raise ValueError(f"rigid_body must be 'free' or 'prescribed', got {rigid_body!r}")
+    if method not in ("direct", "reduced", "modal"):
+        raise ValueError(f"method must be 'direct', 'reduced' or 'modal', got {method!r}")
     prescribed = rigid_body == "prescribed"
     speeds = np.atleast_1d(np.asarray(input_speeds_rad_s, dtype=float))
+    if parametric is None:   # harmonic balance covers the parallel meshes; a planetary stage's take their mean
+        parametric = bool(periodic.parametric_meshes(model)) and method != "modal" and not model.planetary
+    if parametric and model.planetary:
+        raise ValueError("parametric=True: harmonic balance covers parallel meshes only; a rig with planetary "
+                         "stages takes parametric=False (every mesh at its mean stiffness, docs/planetary.md)")
+    if parametric:
+        if method == "modal":
+            raise ValueError("method 'modal' superposes the modes of a time-invariant model; the time-varying "
+                             "meshes take 'reduced' or 'direct' (or parametric=False: their mean stiffness)")
+        _loads_by_sign(model, speeds, excitation, load_torque_n_m, mesh_eccentricity)     # checks the speeds
+        orders, n_rev, names, _, X, Fm, change = periodic.periodic_response(
+            model, speeds, excitation, load_torque_n_m, method, prescribed, mesh_eccentricity, mesh_tables,
+            tooth_errors, mesh_orders or periodic.MESH_ORDERS, convergence=convergence)
+        ratios = np.array([float(n / n_rev) for n in orders])
+        return ForcedResponse(speeds, names, (excitation,) * len(names), ratios, X, Fm,
+                              tuple(m.name for m in model.train.meshes), method, True, change)
     loads = _loads_by_sign(model, speeds, excitation, load_torque_n_m, mesh_eccentricity)
     ratios = np.array([h.frequency_ratio for h in loads])
     F = _force_phasors(model, speeds, loads)
@@ -311,11 +350,9 @@ def forced_response(model: Model, input_speeds_rad_s, excitation: str = "both", 
     elif method == "direct":
         X = _direct(model, speeds, ratios, F, prescribed)
     elif method == "reduced":
-        X = _reduced(model, speeds, ratios, F, prescribed)
-    elif method == "modal":
-        X = _modal(model, speeds, ratios, F, n_modes, basis_size, static_correction, prescribed)
+        X = _reduced(model, speeds, loads, F, prescribed)
     else:
-        raise ValueError(f"method must be 'direct', 'reduced' or 'modal', got {method!r}")
+        X = _modal(model, speeds, ratios, F, n_modes, basis_size, static_correction, prescribed)
     mesh_force = _mesh_forces(model, speeds, loads, ratios, X)
     if model.planetary:
         mesh_force = np.concatenate([mesh_force, _stage_mesh_forces(model, speeds, ratios, X)], axis=2)

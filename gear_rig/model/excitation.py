@@ -32,7 +32,10 @@ with Bk[:, k] = k_k a_k and Bc[:, k] = c_k a_k (`mesh_input_matrices`). delta_k 
   parametric force -a (k(t) - k0) p0 written as a displacement through Bk only: it has NO damping path, so
   delta_dot returned by `mesh_displacement_signals` excludes it (the tooth force above stays exact to first
   order: F_k = k0 p_dyn + c p_dyn' + (k(t) - k0) p0 - k0 delta_geo - c delta_geo').
-F0 = torque on the driven gear's shaft / (driven gear's base radius x cos beta); the load torque acts on
+(The frequency domain solves the time-varying contact meshes exactly, by harmonic balance: gear_rig.analysis.periodic;
+this first-order form serves the linear meshes and `parametric=False`.)
+F0 = torque on the driven gear's shaft / its torsional lever arm in the mesh vector, r_b cos(b) (b = beta_b for the
+consistent element, beta for `paper`: gear_rig.model.elements.mesh); the load torque acts on
 `load_shaft`, and a mesh carries torque only when its driven shaft lies on the path from input to load shaft
 (torque ratio from the speed ratios: lossless gears, T_s |Omega_s| = T_load |Omega_load|).
 
@@ -185,7 +188,8 @@ def mesh_excitations(model: Model) -> tuple[MeshExcitation, ...]:
         gi, gj = cfg.gear(m.driving_gear), cfg.gear(m.driven_gear)
         mesh_cfg = cfg.meshes[m.index]
         carries = gi.shaft in path and gj.shaft in path
-        f_per_t = r_load / abs(ratio[gj.shaft]) / (m.base_radius_driven_m * math.cos(m.helix_rad)) if carries else 0.0
+        lever = abs(float(model.mesh_vectors[k, model.gear_dofs(gj.name)[5]]))    # r_b cos(b): the element's arm
+        f_per_t = r_load / abs(ratio[gj.shaft]) / lever if carries else 0.0
         ecc = []
         for g in (gi, gj):
             if g.eccentricity_m > 0:
@@ -263,12 +267,14 @@ def _phasor(s: float, phase_rad: float) -> complex:
 
 
 def harmonic_loads(model: Model, excitation: str = "both", load_torque_n_m: float = 0.0,
-                   input_direction: float = 1.0, mesh_eccentricity: bool = True) -> tuple[HarmonicLoad, ...]:
+                   input_direction: float = 1.0, mesh_eccentricity: bool = True,
+                   parametric: frozenset = frozenset()) -> tuple[HarmonicLoad, ...]:
     """Steady harmonics of the chosen excitation ('unbalance', 'te' or 'both'); equal frequencies merged.
 
     'unbalance' = each shaft's 1x: F_w of its unbalanced bodies plus (mesh_eccentricity) the F^1 mesh terms
     of its eccentric gears. 'te' = each mesh's geometric TE orders and the loaded TE (order 1) at
-    `load_torque_n_m`. input_direction: sign of the input speed (+1 counter-clockwise).
+    `load_torque_n_m`. input_direction: sign of the input speed (+1 counter-clockwise). parametric: indices of
+    meshes whose stiffness fluctuation is solved as such (gear_rig.analysis.periodic): no linearised loaded TE.
     """
     if excitation not in ("unbalance", "te", "both"):
         raise ValueError(f"excitation must be 'unbalance', 'te' or 'both', got {excitation!r}")
@@ -301,10 +307,10 @@ def harmonic_loads(model: Model, excitation: str = "both", load_torque_n_m: floa
                 d = orders.setdefault(order, [0j, 0j])
                 d[0] += amp * _phasor(s, ph)
                 d[1] += amp * _phasor(s, ph)
-            if m.stiffness_ratio_pp and load_torque_n_m:
+            if m.stiffness_ratio_pp and load_torque_n_m and k not in parametric:
                 f0 = m.force_per_load_torque_per_m * load_torque_n_m
                 orders.setdefault(1, [0j, 0j])[0] += -f0 / m.stiffness_n_per_m * 0.5 * m.stiffness_ratio_pp
-            if m.stiffness_harmonics and load_torque_n_m:
+            if m.stiffness_harmonics and load_torque_n_m and k not in parametric:
                 p0 = m.force_per_load_torque_per_m * load_torque_n_m / m.stiffness_n_per_m
                 for order, amp, psi in m.stiffness_harmonics:
                     orders.setdefault(order, [0j, 0j])[0] += -p0 * amp * _phasor(s, psi)
