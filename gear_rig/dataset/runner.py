@@ -61,14 +61,17 @@ def check_fault(config, kind: str, target: str, tooth: int | None, size: float) 
 
 
 def engine_settings(run, scenario):
+    """The run's engine settings: its operating point, instance seed and the spec's `channels` (the engine computes
+    only those: gear_rig/engine/core/selection.py)."""
     from gear_rig.engine import EngineSettings
     speed0, torque0 = scenario.initial_state(0.0, run.load_n_m)
     return EngineSettings(sample_rate_hz=run.sample_rate_hz, initial_speed_rad_s=speed0, initial_torque_n_m=torque0,
-                          instance_seed=int(run.instance_seed))
+                          instance_seed=int(run.instance_seed), channels=run.channels)
 
 
+@functools.lru_cache(maxsize=32)
 def channel_names(rig_yaml: str, sample_rate_hz: float) -> tuple[str, ...]:
-    """The engine's channel names for a rig at a sample rate (what `channels:` may name)."""
+    """The engine's channel names for a rig at a sample rate (what `channels:` may name; memoised)."""
     from gear_rig.engine import Engine, EngineSettings
     engine = Engine(model_of(rig_yaml), EngineSettings(sample_rate_hz=sample_rate_hz))
     return tuple(c.name for c in engine.channels)
@@ -108,9 +111,9 @@ def write_run(run, path) -> dict:
     assert not model.K.flags.writeable and not model.M.flags.writeable, "the cached model must be read-only"
     scenario, events = scenario_of(run)
     settings = engine_settings(run, scenario)
-    engine = Engine(model, settings, seed=run.noise_seed)
+    engine = Engine(model, settings, seed=run.noise_seed)   # shares its set-up with the worker's earlier runs
     engine.output_thread = False    # the fleet's workers already share the cores, one run each (same samples)
-    names = [c.name for c in engine.channels]
+    names = [c.name for c in engine.channels]      # time, then the kept channels in the engine's order
     cols = [0] + ([names.index(c) for c in run.channels] if run.channels is not None else list(range(1, len(names))))
     parameters = parameters_of(run, engine, settings.initial_speed_rad_s, settings.initial_torque_n_m, events)
     n_total = run.n_samples

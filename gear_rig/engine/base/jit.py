@@ -78,8 +78,13 @@ so NaN and infinity checks keep working. The compiled code is fixed per machine,
 give bit-identical samples; the Python fallback rounds differently (agrees to ~1e-12 relative)."""
 
 
-def njit(fn=None, *, refcount: bool = True):
+def njit(fn=None, *, refcount: bool = True, exact: bool = False):
     """numba.njit(cache=True, nogil=True, fastmath=FASTMATH) when numba is there, else the function itself.
+
+    exact=True compiles without fast-math: every element is computed by the IEEE operations the source spells, in
+    its order (no reassociation, no fused multiply-add), whether it lands in a vector lane or in the scalar
+    remainder of a loop, and the Python fallback gives the same bits. Kernels whose loops run over channels use it,
+    so a channel's samples do not depend on which other channels are computed with it.
 
     refcount=False (`@njit(refcount=False)`) compiles without numba's reference counting (NRT), for kernels that
     allocate and return no arrays: with NRT, the array arguments of every njit-to-njit call and every view are
@@ -87,7 +92,7 @@ def njit(fn=None, *, refcount: bool = True):
     took 241 ns per sample with them, 45 ns without, same code). A caller compiled with NRT calls such a kernel at
     no extra cost (measured)."""
     if fn is None:
-        return lambda f: njit(f, refcount=refcount)
+        return lambda f: njit(f, refcount=refcount, exact=exact)
     if numba is None:
         return fn
-    return numba.njit(cache=True, nogil=True, fastmath=set(FASTMATH), _nrt=refcount)(fn)
+    return numba.njit(cache=True, nogil=True, fastmath=False if exact else set(FASTMATH), _nrt=refcount)(fn)

@@ -19,20 +19,21 @@ import numpy as np
 from gear_rig.engine.base import jit
 from gear_rig.engine.base.types import Block, EngineSettings, default_sensors
 from gear_rig.engine.bearings.loads import BearingLoads
-from gear_rig.engine.bearings.wear import with_bearing_loss
-from gear_rig.engine.core import kernels
+from gear_rig.engine.core import kernels, shared
+from gear_rig.engine.core.columns import drive_columns, kinematic_columns
 from gear_rig.engine.core.inputs import InputBuilder
 from gear_rig.engine.core.outputs import build_outputs
 from gear_rig.engine.core.pipeline import output_pool
-from gear_rig.engine.core.reduction import ReducedModel, relayout_inputs, rigid_inertia_kg_m2, split
+from gear_rig.engine.core.products import GROUP, make_plan, product_parts, run_products
+from gear_rig.engine.core.reduction import relayout_inputs, rigid_inertia_kg_m2, split
 from gear_rig.engine.core.scan import Scanner
 from gear_rig.engine.core.schedule import SystemCache, auto_spacing_rad_s
+from gear_rig.engine.core.selection import select
 from gear_rig.engine.core.start_state import steady_start
 from gear_rig.engine.drive.ideal import Drive
 from gear_rig.engine.faults import Faults
 from gear_rig.engine.mesh.contact import MeshContact
 from gear_rig.engine.sensors.chain import SensorChain
-from gear_rig.engine.sensors.encoders import CHANNELS as ENCODER_CHANNELS
 from gear_rig.errors import ConfigError
 
 CHUNK_SAMPLES = 512     # samples per kernel call and output product (keeps the work arrays in cache)
@@ -77,13 +78,17 @@ class Engine:
             self.drive.command = st.initial_speed_rad_s
         self._torque = (0, float(st.initial_torque_n_m), float(st.initial_torque_n_m), 0)  # (k0, from, to, samples)
         layout = build_outputs(model, st, self.sensors, self.shaft_names, self.contact.meshes, self.controlled, seed)
-        self.output_rows, self.channels = layout.rows, layout.channels
+        self.output_rows, self.all_channels = layout.rows, layout.channels
         self.n_ideal, self.n_sensor_rows, self.n_encoder_rows = layout.n_ideal, layout.n_sensor_rows, \
             layout.n_encoder_rows
         self.n_published, self.first_dynamic = layout.n_published, layout.first_dynamic
         self.sensor_channel_specs, self.encoders = layout.sensor_channel_specs, layout.encoders
-        self.extra_first, self._mesh_force_rows = layout.extra_first, layout.mesh_force_rows
-        self.chain = SensorChain(self.sensor_channel_specs, st.sample_rate_hz, seed)
+        # outputs on demand (gear_rig/engine/core/selection.py): only the channels asked for are computed
+        self.selection = sel = select(layout, st.channels, len(self.shaft_names), self.controlled)
+        self.channels = sel.channels
+        self._plan = make_plan(sel, layout.n_ideal, layout.n_sensor_rows, [e[0] for e in sel.encoders],
+                               st.sensor_product)
+        self.chain = SensorChain(self.sensor_channel_specs, st.sample_rate_hz, seed, keep=sel.sensor_rows)
         self._faults = Faults()
         self.inputs = InputBuilder(model, self._faults, self.contact.meshes)
         self.seed = seed
@@ -106,14 +111,15 @@ class Engine:
         self._started = False
         self._buf = np.empty((0, len(self.channels)))
         self._bufs: dict = {}
+        self._views: dict = {}
         self._products: dict = {}
 
     # -- set-up -------------------------------------------------------------------------------------------------
     def _set_reduced(self, model) -> None:
         st = self.settings
         self.model = model
-        self.reduced = ReducedModel(model, st.cutoff_hz, self.output_rows, st.motor_node, st.load_node,
-                                    self._defect_bearings)
+        self.reduced = shared.reduction(model, st.cutoff_hz, self.output_rows, st.motor_node, st.load_node,
+                                        self._defect_bearings)
         lay = self.reduced.layout
         self.bearing_loads = (BearingLoads(model, self.reduced.B[:, lay.slices["torque"].start], self._defect_bearings)
                               if self._defect_bearings else None)
@@ -121,7 +127,7 @@ class Engine:
         self._load_interval = -1
         spacing = st.speed_tolerance_rad_s
         if spacing is None:
-            spacing = auto_spacing_rad_s(self.reduced, st.schedule_probe_speed_rad_s)
+            spacing = shared.spacing(self.reduced, st.schedule_probe_speed_rad_s, auto_spacing_rad_s)
         self.speed_spacing_rad_s = spacing
         # a fixed tolerance keeps the grid at multiples of it (the engine before the error-controlled grid did so)
         origin = 0.0 if st.speed_tolerance_rad_s is not None else st.initial_speed_rad_s
@@ -138,20 +144,17 @@ class Engine:
         return self._cache.get(speed)
 
     def _product(self, sys, active_cols: np.ndarray):
-        """(output matrix [published outputs, 2 nz + active + feedback], observation parts) of a system and a set
-        of active input columns, cached per system."""
+        """(the output product's coefficient groups over [2 nz + active + feedback] for the kept rows, observation
+        parts) of a system and a set of active input columns, cached per system."""
         key = (id(sys), active_cols.tobytes())
         hit = self._products.get(key)
         if hit is not None and hit[0] is sys:
             return hit[1]
-        p = self.n_published
         fb = self._fb_cols
         cols = np.concatenate([active_cols, fb]).astype(np.intp)
-        CT = np.ascontiguousarray(np.hstack([sys.CZ[:p], sys.D[:p][:, cols]]))
         obs = self._obs_rows
         parts = {
-            "CT": CT,
-            "CTT": np.ascontiguousarray(CT.T),
+            **product_parts(self._plan, sys.CZ, sys.D, cols),
             "G": np.ascontiguousarray(sys.Gs[active_cols]),
             "Dobs": np.ascontiguousarray(sys.D[obs][:, active_cols].T),      # [active, obs]
             "cobs": np.ascontiguousarray(sys.CZ[obs]),
@@ -223,7 +226,7 @@ class Engine:
             if self._pending is None:   # the state is mapped to the new model at the next step (needs u_k)
                 self._pending = (self._sys, self.reduced, self._z.copy())
             self._defect_bearings = defect_bearings
-            self._set_reduced(with_bearing_loss(self.base_model, faults))
+            self._set_reduced(shared.worn_model(self.base_model, faults))
             self._sys = self._system(self._sys.input_speed_rad_s)
             self._origin = self.sample_index
             self._checked = -1
@@ -255,12 +258,12 @@ class Engine:
         u[self._fb_cols] = dF
         return u
 
-    def _buffer(self, name: str, shape: tuple[int, int]) -> np.ndarray:
-        """A reused C-contiguous float64 work array of at least `shape` (rows may be more: sliced to shape)."""
+    def _buffer(self, name: str, shape: tuple[int, int], dtype=np.float64) -> np.ndarray:
+        """A reused C-contiguous work array of at least `shape` (rows may be more: sliced to shape)."""
         buf = self._bufs.get(name)
         size = shape[0] * shape[1]
-        if buf is None or buf.size < size:
-            buf = self._bufs[name] = np.empty(max(size, 1))
+        if buf is None or buf.size < size or buf.dtype != dtype:
+            buf = self._bufs[name] = np.empty(max(size, 1), dtype=dtype)
         return buf[:size].reshape(shape)
 
     def _map_pending(self, u_active: np.ndarray, cols: np.ndarray) -> None:
@@ -290,6 +293,9 @@ class Engine:
         slot = 0
         pos = 0
         done = False
+        parts = parts_of = None
+        if nmc:
+            delta, ddelta = contact.delta_views(u, cols, self.reduced.layout)
         try:
             while pos < total:
                 absolute = self.sample_index + pos
@@ -308,25 +314,19 @@ class Engine:
                 sys = self._sys
                 end = min(total, pos + S - rel % S, pos + CHUNK_SAMPLES)
                 n = end - pos
-                parts = self._product(sys, cols)
-                nz2 = 2 * sys.n_states
-                na = len(cols)
+                if parts_of is not sys:
+                    parts, parts_of = self._product(sys, cols), sys
                 if futures[slot] is not None:       # the chunk that last used this slot's buffers is done
                     futures[slot].result()
                     futures[slot] = None
-                X = self._buffer(f"X{slot}", (n, nz2 + na + nmc))
-                X[:, nz2:nz2 + na] = u[pos:end]
-                W = self._buffer("W", (n, nz2))
-                np.matmul(X[:, nz2:nz2 + na], parts["G"], out=W)
+                X, XU, XF, W, Pobs, dF, F = self._chunk_buffers(slot, n, 2 * sys.n_states, len(cols), nmc)
+                XU[:] = u[pos:end]
+                np.matmul(XU, parts["G"], out=W)
                 if nmc:
-                    Pobs = self._buffer("P", (n, 2 * nmc))
-                    np.matmul(X[:, nz2:nz2 + na], parts["Dobs"], out=Pobs)
-                    dF = self._buffer("dF", (n, nmc))
-                    F = self._buffer(f"F{slot}", (n, nmc))
-                    delta, ddelta = contact.delta_views(u[pos:end], cols, self.reduced.layout)
-                    contact.scan(sys, parts, W, Pobs, theta[pos:end], delta, ddelta, self._z, self._dF, self._active,
-                                 X, dF, F, self.contact_stats)
-                    X[:, nz2 + na:] = dF
+                    np.matmul(XU, parts["Dobs"], out=Pobs)
+                    contact.scan(sys, parts, W, Pobs, theta[pos:end], delta[pos:end], ddelta[pos:end], self._z,
+                                 self._dF, self._active, X, dF, F, self.contact_stats)
+                    XF[:] = dF
                 elif jit.HAVE_NUMBA:
                     kernels.scan(sys.lam_re, sys.lam_im, W, self._z, X)
                 else:
@@ -345,21 +345,53 @@ class Engine:
                 for f in pending:
                     f.result()
 
+    def _chunk_buffers(self, slot: int, n: int, nz2: int, na: int, nmc: int) -> tuple:
+        """The work arrays of a chunk of n samples (X [n, nz2 + na + nmc] and its input and feedback column views,
+        W [n, nz2], Pobs [n, 2 nmc], dF, F [n, nmc]), the same views for the same chunk shape (a chunk's X and F
+        are read by the output thread: one set per slot)."""
+        key = (slot, n, nz2, na, nmc)
+        views = self._views.get(key)
+        if views is None:
+            if len(self._views) > 64:
+                self._views.clear()
+            X = self._buffer(f"X{slot}", (n, nz2 + na + nmc))
+            views = self._views[key] = (X, X[:, nz2:nz2 + na], X[:, nz2 + na:], self._buffer("W", (n, nz2)),
+                                        self._buffer("P", (n, 2 * nmc)), self._buffer("dF", (n, nmc)),
+                                        self._buffer(f"F{slot}", (n, nmc)))
+        return views
+
+    def _output_buffers(self, slot: int, n: int, k: int) -> tuple:
+        """The output product's results of a chunk of n samples: Y [n, GROUP x float64 groups], and the float32
+        groups' Ys with the chunk's states in float32, Xs [n, k] (None without float32 groups)."""
+        key = ("out", slot, n, k)
+        views = self._views.get(key)
+        if views is None:
+            plan = self._plan
+            Y = self._buffer(f"Y{slot}", (n, GROUP * plan.n_groups64))
+            Ys = Xs = None
+            if plan.n_groups_s:
+                Ys = self._buffer(f"Ys{slot}", (n, GROUP * plan.n_groups_s), np.float32)
+                Xs = self._buffer(f"Xs{slot}", (n, k), np.float32)
+            views = self._views[key] = (Y, Ys, Xs)
+        return views
+
     def _outputs(self, X: np.ndarray, F: np.ndarray | None, parts: dict, data: np.ndarray, pos: int, end: int,
                  slot: int) -> None:
-        """The published outputs of one chunk from its states X (and contact forces F) into data[pos:end]: ideal
-        channels, the sensor chain, the encoders' twist rows. Chunks must come in order (the chain has state)."""
-        Y = self._buffer(f"Y{slot}", (end - pos, self.n_published))
-        np.matmul(X, parts["CTT"], out=Y)
-        f = self.first_dynamic
-        if F is not None:   # contact meshes: the tooth force of the contact law (exactly zero when the teeth separate)
-            Y[:, self._mesh_force_rows] = F
-        data[pos:end, f:f + self.n_ideal] = Y[:, :self.n_ideal]
-        if self.n_sensor_rows:
-            self.chain.process_rows(Y, self.n_ideal, data[pos:end], f + self.n_ideal)
-        if self.n_encoder_rows:
-            e0 = self.n_ideal + self.n_sensor_rows
-            self._twist[pos:end] = Y[:, e0:e0 + self.n_encoder_rows]
+        """The kept outputs of one chunk from its states X (and contact forces F) into data[pos:end]: ideal
+        channels, the sensor chain, the encoders' twist rows (gear_rig/engine/core/products.py). Chunks must come in
+        order (the chain has state)."""
+        n, plan, sel = end - pos, self._plan, self.selection
+        Y, Ys, Xs = self._output_buffers(slot, n, X.shape[1])
+        run_products(X, parts, Y, Ys, Xs)
+        out = data[pos:end]
+        if len(sel.ideal_cols):
+            out[:, sel.ideal_cols] = Y[:, plan.ideal_y]
+        if len(sel.force_cols):     # contact meshes: the tooth force of the contact law (zero when the teeth separate)
+            out[:, sel.force_cols] = F[:, sel.force_meshes]
+        if self.chain.n:
+            self.chain.process_rows(Y if plan.sensor_in_64 else Ys, plan.sensor_y0, out, sel.sensor_col0)
+        if len(plan.twist_y):
+            self._twist[pos:end] = Y[:, plan.twist_y]
 
     def _bearing_defect_forces(self, phi: np.ndarray, speed: np.ndarray, direction: np.ndarray,
                                out: np.ndarray) -> None:
@@ -382,21 +414,15 @@ class Engine:
             out[pos:end] = self.bearing_defects.step(phi[pos:end], speeds[pos:end]).reshape(end - pos, -1)
             pos = end
 
-    def _drive_channels(self, data: np.ndarray, phi: np.ndarray, speed: np.ndarray) -> None:
-        """Motor and load torque (kind motor) and the encoders' channels of this block."""
-        c = self.extra_first
-        if self.controlled:
-            data[:, c] = self.drive.motor_torque
-            data[:, c + 1] = self.drive.load_torque
-            c += 2
-        ratios = self.drive.ratios
-        for i, (enc, s) in enumerate(self.encoders):
-            angle = phi[:, s] + self._twist[:, 2 * i]
-            rate = speed * ratios[s] + self._twist[:, 2 * i + 1]
-            block = enc.step(angle, rate)
-            cols = [j for j, (q, _) in enumerate(ENCODER_CHANNELS) if q != "index" or enc.spec.index]
-            data[:, c:c + len(cols)] = block.samples[:, cols]
-            c += len(cols)
+    def _steady_start(self, speed: float, accel: float, phi: np.ndarray, direction: float, cols: np.ndarray,
+                      torque: float) -> tuple:
+        """`steady_start` (gear_rig/engine/core/start_state.py) of the current system at these first-sample inputs,
+        shared by the engines of this model at the same operating point (gear_rig/engine/core/shared.py)."""
+        st = self.settings
+        key = (self._sys, speed, accel, phi.tobytes(), direction, cols.tobytes(), torque,
+               repr(self._faults.to_dict()), st.mesh_physics, st.mesh_fluctuation, st.tooth_errors, st.contact_loss)
+        return shared.start_state(self.model, key,
+                                  lambda: steady_start(self, speed, accel, phi, direction, cols, torque))
 
     def _numpy_scan(self, sys, W: np.ndarray, X: np.ndarray) -> None:
         """The linear scan without numba: the grouped numpy recursion of gear_rig.engine.core.scan."""
@@ -420,7 +446,7 @@ class Engine:
         self._z = split(z)
 
     def step(self, n_samples: int) -> Block:
-        """The next n_samples samples of every channel (data may view a reused buffer)."""
+        """The next n_samples samples of the kept channels (data may view a reused buffer)."""
         n = int(n_samples)
         if n < 1:
             raise ValueError(f"n_samples must be >= 1, got {n_samples!r}")
@@ -450,19 +476,14 @@ class Engine:
         if not self._started:
             self._started = True
             if self.settings.start_at_equilibrium:      # (bearing impacts are transients: not in the start state)
-                self._z, self._dF, mus, y = steady_start(self, float(speed[0]), float(accel[0]), phi[0],
-                                                         float(direction[0]), base, float(torque[0]))
+                self._z, self._dF, mus, y = self._steady_start(float(speed[0]), float(accel[0]), phi[0],
+                                                               float(direction[0]), base, float(torque[0]))
                 self._pending = None    # a bearing fault set before the first step: self._sys is its model already
-                self.chain.start_filters_steady(mus, y[:, self.n_ideal:self.n_published])
-        if self.n_encoder_rows:
-            self._twist = self._buffer("twist", (n, self.n_encoder_rows))
+                self.chain.start_filters_steady(mus, y[:, self.n_ideal + self.selection.sensor_rows])
+        self._twist = self._buffer("twist", (n, len(self._plan.twist_y))) if len(self._plan.twist_y) else None
         self._dynamics(u, cols, speed, theta, data)
-        self._drive_channels(data, phi, speed)
-        data[:, 0] = (k + np.arange(n)) * self.dt
-        ratios = self.drive.ratios
-        np.multiply(speed[:, None], ratios[None, :], out=data[:, 1:1 + ns])
-        data[:, 1 + ns:1 + 2 * ns] = phi
-        ppr = self.settings.tacho_pulses_per_rev
-        data[:, 1 + 2 * ns] = (np.mod(phi[:, self.tacho_shaft] * (ppr / (2 * math.pi)), 1.0) < 0.5)
+        drive_columns(self.selection, data, self.drive, self.encoders, self._twist, phi, speed)
+        kinematic_columns(self.selection, data, k, self.dt, speed, self.drive.ratios, phi, self.tacho_shaft,
+                          self.settings.tacho_pulses_per_rev)
         self.sample_index = k + n
         return Block(k, data, self.channels)

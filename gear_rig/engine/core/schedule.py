@@ -31,6 +31,7 @@ from concurrent.futures import Future, ThreadPoolExecutor
 import numpy as np
 import scipy.optimize
 
+from gear_rig.engine.core import shared
 from gear_rig.engine.core.reduction import DiscreteSystem, ReducedModel
 
 MIN_SPACING_RAD_S = 0.5
@@ -82,7 +83,7 @@ class SystemCache:
         return round((speed_rad_s - self.origin) / self.spacing)
 
     def _build(self, key: int) -> DiscreteSystem:
-        return DiscreteSystem(self.reduced, self.origin + key * self.spacing, self.dt)
+        return shared.system(self.reduced, self.origin + key * self.spacing, self.dt)   # shared by its engines
 
     def get(self, speed_rad_s: float) -> DiscreteSystem:
         key = self.key(speed_rad_s)

@@ -52,7 +52,7 @@ class MeshContact:
     def __init__(self, model, settings, shaft_names: list[str]):
         self.model, self.settings = model, settings
         self._cache = table_cache(model)
-        self._instance_cache: dict = {}      # this engine's tooth-error tables (its instance seed)
+        self._instance_cache = self._cache   # the tooth-error tables per instance seed, shared with its engines
         self.tables = self._build(None)
         self.meshes = np.array([t.mesh for t in self.tables], dtype=np.intp)
         self.n_meshes = len(self.tables)
@@ -61,6 +61,8 @@ class MeshContact:
         self._work_obs = np.zeros(2 * nm)
         self._work_kl, self._work_el = np.zeros((nm, kernels.MAX_PAIRS)), np.zeros((nm, kernels.MAX_PAIRS))
         self._work_npair = np.zeros(nm, dtype=np.int64)
+        self._pair_rows = np.zeros((nm, kernels.MAX_PAIRS, 3), dtype=np.int64)     # the kernel's table-row cache
+        self._pair_floor = np.full(nm, np.iinfo(np.int64).min, dtype=np.int64)
         self.phase_rates = [t.phase_rate for t in self.tables]
         self.phase_periods = [float(t.period) for t in self.tables]
         self.phase_offsets = [t.phase_offset for t in self.tables]
@@ -81,6 +83,8 @@ class MeshContact:
             raise ValueError("a fault change must not change which meshes have a contact model")
         self.tables = tables
         self._arrays = stack_tables(tables)
+        self._pair_floor[:] = np.iinfo(np.int64).min        # the cached table rows are the old tables'
+
 
     def delta_views(self, u: np.ndarray, cols: np.ndarray, layout) -> tuple[np.ndarray, np.ndarray]:
         """delta and delta_dot [n, contact meshes] from the active input columns (zeros if not active)."""
@@ -122,4 +126,5 @@ class MeshContact:
                              ddelta, a["mesh_f"], a["mesh_i"], a["eps_q"], a["hunt"], a["t1map"], a["t2map"],
                              a["mapofs"], a["v1"], a["v2"], a["v1ofs"], a["v2ofs"], a["nv2"], a["kofs"], a["ktab"],
                              a["e1tab"], a["e2tab"], a["e1ofs"], a["e2ofs"], z, dF, active, X, dFout, Fout, stats,
-                             self._work_obs, self._work_kl, self._work_el, self._work_npair)
+                             self._work_obs, self._work_kl, self._work_el, self._work_npair, self._pair_floor,
+                             self._pair_rows)

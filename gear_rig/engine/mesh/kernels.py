@@ -50,28 +50,35 @@ def _solve_mesh(mask, npairs, kl, el, km, cm, back, rho, p0, pd0, dpp, dvp):
 
 @njit(refcount=False)
 def _pairs(theta, frac_q, i0, m, eps_q, hunt, t1map, t2map, mapofs, v1, v2, v1ofs, v2ofs, nv2, kofs, ktab,
-           e1tab, e2tab, e1ofs, e2ofs, kl, el):
+           e1tab, e2tab, e1ofs, e2ofs, kl, el, pfloor, prow):
     """Stiffness and separation of the tooth pairs of mesh m in contact at phase theta (pitches) into kl, el;
-    returns the count. Pair l has path coordinate s = frac + l (grid index i0 + l Q, same weight frac_q)."""
+    returns the count. Pair l has path coordinate s = frac + l (grid index i0 + l Q, same weight frac_q).
+    pfloor[m], prow[m, l]: the table rows of the pairs at the last floor(theta) (they change once a mesh period)."""
     fl = math.floor(theta)
     q = eps_q[m, 1]
+    ifl = int(fl)
+    fresh = ifl != pfloor[m]
+    pfloor[m] = ifl
     npairs = 0
     g_last = eps_q[m, 2]
     for ip in range(MAX_PAIRS):
         gi = i0 + int(ip * q)
         if gi >= g_last:
             break
-        n = int(fl) - ip
-        idx = n % hunt[m]
-        if idx < 0:
-            idx += hunt[m]
-        t1 = t1map[mapofs[m] + idx]
-        t2 = t2map[mapofs[m] + idx]
-        combo = kofs[m] + v1[v1ofs[m] + t1] * nv2[m] + v2[v2ofs[m] + t2]
+        if fresh:
+            idx = (ifl - ip) % hunt[m]
+            if idx < 0:
+                idx += hunt[m]
+            t1 = t1map[mapofs[m] + idx]
+            t2 = t2map[mapofs[m] + idx]
+            prow[m, ip, 0] = kofs[m] + v1[v1ofs[m] + t1] * nv2[m] + v2[v2ofs[m] + t2]
+            prow[m, ip, 1] = e1ofs[m] + t1
+            prow[m, ip, 2] = e2ofs[m] + t2
+        combo = prow[m, ip, 0]
+        r1 = prow[m, ip, 1]
+        r2 = prow[m, ip, 2]
         w1 = 1.0 - frac_q
         kl[npairs] = ktab[combo, gi] * w1 + ktab[combo, gi + 1] * frac_q
-        r1 = e1ofs[m] + t1
-        r2 = e2ofs[m] + t2
         el[npairs] = (e1tab[r1, gi] * w1 + e1tab[r1, gi + 1] * frac_q
                       + e2tab[r2, gi] * w1 + e2tab[r2, gi + 1] * frac_q)
         npairs += 1
@@ -80,9 +87,57 @@ def _pairs(theta, frac_q, i0, m, eps_q, hunt, t1map, t2map, mapofs, v1, v2, v1of
 
 
 @njit(refcount=False)
+def _advance(lam_re, lam_im, wk, gfb, dF, z):
+    """z <- lam z + wk + sum_m gfb[m] dF[m] (split layout), one pass over the states for one or two meshes (the same
+    sums, in the same order, as the update followed by one pass per mesh, which it is for more meshes)."""
+    nz = lam_re.shape[0]
+    nm = gfb.shape[0]
+    if nm == 2:
+        g0 = gfb[0]
+        g1 = gfb[1]
+        f0 = dF[0]
+        f1 = dF[1]
+        for j in range(nz):
+            a = z[j]
+            b = z[nz + j]
+            zr = lam_re[j] * a - lam_im[j] * b + wk[j]
+            zi = lam_re[j] * b + lam_im[j] * a + wk[nz + j]
+            zr += g0[j] * f0
+            zi += g0[nz + j] * f0
+            zr += g1[j] * f1
+            zi += g1[nz + j] * f1
+            z[j] = zr
+            z[nz + j] = zi
+    elif nm == 1:
+        g0 = gfb[0]
+        f0 = dF[0]
+        for j in range(nz):
+            a = z[j]
+            b = z[nz + j]
+            zr = lam_re[j] * a - lam_im[j] * b + wk[j]
+            zi = lam_re[j] * b + lam_im[j] * a + wk[nz + j]
+            zr += g0[j] * f0
+            zi += g0[nz + j] * f0
+            z[j] = zr
+            z[nz + j] = zi
+    else:
+        for j in range(nz):
+            a = z[j]
+            b = z[nz + j]
+            z[j] = lam_re[j] * a - lam_im[j] * b + wk[j]
+            z[nz + j] = lam_re[j] * b + lam_im[j] * a + wk[nz + j]
+        for m in range(nm):
+            g = gfb[m]
+            f = dF[m]
+            for j in range(2 * nz):
+                z[j] += g[j] * f
+
+
+
+@njit(refcount=False)
 def contact_scan(lam_re, lam_im, W, P, cobs, dfb, gfb, theta, delta, ddelta, mesh_f, mesh_i, eps_q, hunt,
                  t1map, t2map, mapofs, v1, v2, v1ofs, v2ofs, nv2, kofs, ktab, e1tab, e2tab, e1ofs, e2ofs,
-                 z, dF, active, X, dFout, Fout, stats, obs, kl, el, npair):
+                 z, dF, active, X, dFout, Fout, stats, obs, kl, el, npair, pfloor, prow):
     """The scan with the implicit mesh-contact feedback (module docstring).
 
     mesh_f[m] = (k_m N/m, c_m N s/m, backlash m (inf = no back flank), damper engagement rho (state: K_A / k_m of
@@ -93,7 +148,8 @@ def contact_scan(lam_re, lam_im, W, P, cobs, dfb, gfb, theta, delta, ddelta, mes
     first guess), active (bit masks) are updated in place. dFout[k, m] = dF, Fout[k, m] = tooth force (N).
     stats += (iterations, samples not converged, mesh-samples with no pair in contact). obs [2 nm], kl, el
     [nm, MAX_PAIRS], npair [nm] (int64): work arrays (compiled without reference counting: no allocation here,
-    no per-view atomic counts)."""
+    no per-view atomic counts); pfloor [nm], prow [nm, MAX_PAIRS, 3] (int64): the pairs' table rows, kept between
+    calls (pfloor = a value no phase has, e.g. INT64_MIN, after the tables change)."""
     nz = lam_re.shape[0]
     n = W.shape[0]
     nm = theta.shape[1]
@@ -115,7 +171,7 @@ def contact_scan(lam_re, lam_im, W, P, cobs, dfb, gfb, theta, delta, ddelta, mes
                 x = (th - math.floor(th)) * eps_q[m, 1]
                 i0 = int(x)
                 npair[m] = _pairs(th, x - i0, i0, m, eps_q, hunt, t1map, t2map, mapofs, v1, v2, v1ofs, v2ofs,
-                                  nv2, kofs, ktab, e1tab, e2tab, e1ofs, e2ofs, kl[m], el[m])
+                                  nv2, kofs, ktab, e1tab, e2tab, e1ofs, e2ofs, kl[m], el[m], pfloor, prow)
             else:
                 kl[m, 0] = mesh_f[m, 0]
                 el[m, 0] = 0.0
@@ -199,14 +255,4 @@ def contact_scan(lam_re, lam_im, W, P, cobs, dfb, gfb, theta, delta, ddelta, mes
             Fout[k, m] = f + mesh_f[m, 1] * mesh_f[m, 3] * pd
         for m in range(nm):
             mesh_f[m, 3] = mesh_f[m, 4]
-        wk = W[k]
-        for j in range(nz):
-            a = z[j]
-            b = z[nz + j]
-            z[j] = lam_re[j] * a - lam_im[j] * b + wk[j]
-            z[nz + j] = lam_re[j] * b + lam_im[j] * a + wk[nz + j]
-        for m in range(nm):
-            g = gfb[m]
-            f = dF[m]
-            for j in range(2 * nz):
-                z[j] += g[j] * f
+        _advance(lam_re, lam_im, W[k], gfb, dF, z)
