@@ -19,6 +19,7 @@
     motor_time_constant_s: 0.05
     max_accel_rad_s2: 2000.0
     sensors: ""                  # YAML/JSON list of sensor specs; empty = engine default
+    channels: ""                 # comma-separated channel names to compute and publish; empty = every channel
     faults: ""                   # YAML/JSON per Faults.from_dict; settable while running
     max_speed_rad_s: 1000.0      # |cmd/speed| above this is refused; settable while running
     max_torque_n_m: 2000.0       # |cmd/torque| above this is refused; settable while running

@@ -37,6 +37,9 @@ def register(sub) -> None:
     p.add_argument("--instance-seed", type=int, default=0,
                    help="which physical gearbox of the drawing: seeds the tooth errors (default 0), independent of "
                         "--seed")
+    p.add_argument("--channels", metavar="A,B,...", default=None,
+                   help="compute and write only these channels (comma-separated names, e.g. tacho,acc_b1a.x; time is "
+                        "always first, the others in the engine's order); default: every channel")
     p.add_argument("--block", type=positive_int, default=None,
                    help="samples per engine step (default 8192; with --from: the recording's)")
     p.add_argument("--block-duration", type=float, default=0.01,
@@ -45,6 +48,16 @@ def register(sub) -> None:
     p.add_argument("--out", required=True, help="output file: .npz or .mcap (created exclusively, mode 0644)")
     p.add_argument("--force", action="store_true", help="replace --out if it exists")
     p.set_defaults(func=run_simulate)
+
+
+def channel_list(text: str | None) -> tuple[str, ...] | None:
+    """The --channels option as names (None: every channel); the engine checks that they exist."""
+    if text is None:
+        return None
+    names = tuple(n.strip() for n in text.split(","))
+    if not text.strip() or any(not n for n in names):
+        raise ConfigError(f"--channels must be comma-separated channel names, got {text!r}")
+    return names
 
 
 # -- the run ----------------------------------------------------------------------------------------------------
@@ -87,7 +100,8 @@ def run_simulate(args) -> int:
     if args.instance_seed < 0:
         raise ConfigError(f"--instance-seed must be >= 0, got {args.instance_seed}")
     engine = Engine(model, EngineSettings(sample_rate_hz=fs, initial_speed_rad_s=speed0,
-                                          initial_torque_n_m=torque0, instance_seed=args.instance_seed),
+                                          initial_torque_n_m=torque0, instance_seed=args.instance_seed,
+                                          channels=channel_list(args.channels)),
                     seed=args.seed)
     n_total = round(args.duration * fs)
     if n_total < 1:
@@ -132,7 +146,7 @@ def _run_from_recording(args) -> int:
 
     clashing = [flag for flag, given in (("CONFIG", args.config), ("--scenario", args.scenario),
                                          ("--sample-rate", args.sample_rate != 50_000.0), ("--seed", args.seed),
-                                         ("--instance-seed", args.instance_seed),
+                                         ("--instance-seed", args.instance_seed), ("--channels", args.channels),
                                          ("--speed-rpm", args.speed_rpm), ("--torque", args.torque)) if given]
     if clashing:
         raise ConfigError(f"--from takes everything from the recording; drop {', '.join(clashing)}")

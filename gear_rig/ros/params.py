@@ -40,6 +40,7 @@ class SimParams:
     motor_time_constant_s: float
     max_accel_rad_s2: float
     sensors: str
+    channels: str
     faults: str
     max_speed_rad_s: float
     max_torque_n_m: float
@@ -103,6 +104,8 @@ PARAMETERS: dict[str, Spec] = {
                                   lo_open=True),
     "max_accel_rad_s2": Spec(2000.0, "speed ramp-rate limit (rad/s^2)", lo=0.0, hi=1e7, lo_open=True),
     "sensors": Spec("", "sensor list as YAML/JSON (list of SensorSpec fields); empty = engine default"),
+    "channels": Spec("", "comma-separated channel names the engine computes and publishes (time is always first); "
+                         "empty = every channel"),
     "faults": Spec("", "faults as YAML/JSON per Faults.from_dict; empty = none; settable while running", live=True),
     "max_speed_rad_s": Spec(1000.0, "speed commands with |value| above this are refused (rad/s)", live=True,
                             lo=0.0, hi=limits.MAX_SPEED_RAD_S, lo_open=True),
@@ -332,6 +335,8 @@ def engine_settings(api, p: SimParams, scenario):
     kwargs = dict(sample_rate_hz=p.sample_rate_hz, max_mode_frequency_hz=p.max_mode_frequency_hz or None,
                   motor_time_constant_s=p.motor_time_constant_s, max_accel_rad_s2=p.max_accel_rad_s2,
                   initial_speed_rad_s=speed, initial_torque_n_m=torque, instance_seed=p.instance_seed)
+    if p.channels.strip():  # issue 22: outputs on demand (the engine checks the names)
+        kwargs["channels"] = tuple(n.strip() for n in p.channels.split(","))
     sensors = parse_structured("sensors", p.sensors, None)
     if sensors is not None:
         if not isinstance(sensors, list) or not all(isinstance(s, dict) for s in sensors):

@@ -192,6 +192,8 @@ class Engine:
         if not (math.isfinite(ramp_s) and ramp_s >= 0):
             raise ConfigError(f"ramp_s must be a finite number >= 0, got {ramp_s!r}")
         self.drive.set_command(self.sample_index, float(rad_s), float(ramp_s))
+        if abs(rad_s - self._sys.input_speed_rad_s) > self.speed_spacing_rad_s:
+            self._cache.prefetch_path(self._sys.input_speed_rad_s, float(rad_s))    # the run-up's systems
 
     @property
     def torque_n_m(self) -> float:

@@ -15,10 +15,11 @@ change over 0-6000 rpm) then needs one or two systems for a whole run-up; a rig 
 fine grid. `EngineSettings.speed_tolerance_rad_s` overrides the automatic spacing.
 
 The grid is anchored at the run's initial speed (a steady run uses the exact system), at origin + j x spacing.
-Systems are kept in a bounded least-recently-used cache (`max_systems`). During a run-up the engine asks for the
-next grid system ahead of time (`prefetch`): it is built on a background thread (LAPACK releases the GIL, so on a
-multi-core machine the build overlaps the simulation) and is the same system a synchronous build gives, so the
-samples do not depend on the timing.
+Systems are kept in a bounded least-recently-used cache (`max_systems`), and shared by the engines of one reduction
+(gear_rig/engine/core/shared.py: a fleet worker's run-ups build each grid system once). When a ramp is commanded the
+engine asks for every grid system on its way (`prefetch_path`), and during a run-up for the next one (`prefetch`):
+they are built on a background thread (LAPACK releases the GIL, so on a multi-core machine the build overlaps the
+simulation) and are the same systems a synchronous build gives, so the samples do not depend on the timing.
 """
 
 from __future__ import annotations
@@ -110,6 +111,22 @@ class SystemCache:
                 self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="gear_rig_schedule")
             self._pending[key] = self._pool.submit(self._build, key)
             self.prefetched += 1
+
+    def prefetch_path(self, from_rad_s: float, to_rad_s: float, limit: int = 16) -> None:
+        """Start building, in the order a ramp meets them, the grid systems between two speeds (at most `limit`):
+        a commanded ramp's systems are then ready, or on their way, before the speed gets there."""
+        k0, k1 = self.key(from_rad_s), self.key(to_rad_s)
+        step = 1 if k1 >= k0 else -1
+        keys = [k for k in range(k0, k1 + step, step) if k not in self._systems][:limit]
+        with self._lock:
+            keys = [k for k in keys if k not in self._pending]
+            if not keys:
+                return
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="gear_rig_schedule")
+            for k in keys:
+                self._pending[k] = self._pool.submit(self._build, k)
+                self.prefetched += 1
 
     def close(self) -> None:
         if self._pool is not None:

@@ -68,8 +68,9 @@ def check_names(names, all_names: tuple[str, ...]) -> tuple[str, ...]:
             close = difflib.get_close_matches(n, all_names, 1)
             hints.append(f"{n!r} (did you mean {close[0]!r}?)" if close else repr(n))
         more = f" and {len(unknown) - 5} more" if len(unknown) > 5 else ""
-        raise ConfigError(f"channels {', '.join(hints)}{more} are not channels of this rig and engine "
-                          f"(e.g. {', '.join(all_names[1:4])}, ...)")
+        verb = "is not a channel" if len(unknown) == 1 else "are not channels"
+        raise ConfigError(f"channels: {', '.join(hints)}{more} {verb} of this rig and engine "
+                          f"(they are {', '.join(all_names[1:4])}, ...: docs/engine.md)")
     return names
 
 
