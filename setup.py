@@ -26,6 +26,7 @@ setup(
             "sim = gear_rig.ros.sim_node:main",
             "replay = gear_rig.ros.replay_node:main",
             "monitor = gear_rig.ros.monitor_node:main",
+            "multi_rig = gear_rig.ros.multi_rig:main",
         ],
     },
 )

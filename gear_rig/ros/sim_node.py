@@ -58,14 +58,16 @@ WAIT_LOG_PERIOD_S = 5.0      # while waiting for subscribers, say so this often
 class SimNode(Node):
     """The rig node. ``engine_api``: a module with the gear_rig.engine API (tests pass a fake)."""
 
-    def __init__(self, *, engine_api=None, **node_kwargs) -> None:
+    def __init__(self, *, engine_api=None, model_loader=None, **node_kwargs) -> None:
         node_kwargs.setdefault("namespace", "gear_rig")
         super().__init__("sim", **node_kwargs)
         self.params = p = params.declare(self)
         if p.blas_threads:
             threadpool_limits(p.blas_threads)  # the package default is 1 (gear_rig/__init__.py)
         self._api = engine_api if engine_api is not None else importlib.import_module("gear_rig.engine")
-        self.model = assemble(load_config(p.config or params.default_config_path()))
+        path = p.config or params.default_config_path()
+        # model_loader(path): gear_rig/ros/multi_rig.py shares one model (and so the engines' set-up) among its rigs
+        self.model = model_loader(path) if model_loader is not None else assemble(load_config(path))
         self.scenario = self._api.load_scenario(p.scenario) if p.scenario else None
         if self.scenario is not None:
             params.check_scenario(self.scenario, self.model, p)

@@ -25,8 +25,8 @@ from gear_rig.engine.core.inputs import InputBuilder
 from gear_rig.engine.core.outputs import build_outputs
 from gear_rig.engine.core.pipeline import output_pool
 from gear_rig.engine.core.products import GROUP, make_plan, product_parts, run_products
-from gear_rig.engine.core.reduction import relayout_inputs, rigid_inertia_kg_m2, split
-from gear_rig.engine.core.scan import Scanner
+from gear_rig.engine.core.reduction import relayout_inputs, rigid_inertia_kg_m2
+from gear_rig.engine.core.scan import numpy_scan
 from gear_rig.engine.core.schedule import SystemCache, auto_spacing_rad_s
 from gear_rig.engine.core.selection import select
 from gear_rig.engine.core.start_state import steady_start
@@ -67,8 +67,7 @@ class Engine:
                                          model.train.speed_ratio[s_load], self.shaft_names.index(s_load),
                                          st.initial_speed_rad_s, st.initial_torque_n_m, self.direction0,
                                          np.random.SeedSequence(seed, spawn_key=(12, 0)),
-                                         phase_rates=self.contact.phase_rates,
-                                         phase_periods=self.contact.phase_periods,
+                                         phase_rates=self.contact.phase_rates, phase_periods=self.contact.phase_periods,
                                          phase_offsets=self.contact.phase_offsets,
                                          input_shaft=self.shaft_names.index(cfg.drive.shaft))
         else:
@@ -277,88 +276,115 @@ class Engine:
         self._z = self._sys.causal_state(self.reduced.from_physical(q, dq), u)
         self._pending = None
 
+    def _plan_chunks(self, speed: np.ndarray, total: int) -> list:
+        """The block's chunks [(start, end, system, previous system or None)]: cut at the schedule's check points
+        (multiples of schedule_interval_samples from the origin, where the system changes if the speed has left
+        its grid point) and after CHUNK_SAMPLES; builds (or has built ahead) the systems they need."""
+        S = self.settings.schedule_interval_samples
+        sys, plan, pos = self._sys, [], 0
+        trend = speed[-1] - speed[0]
+        while pos < total:
+            absolute = self.sample_index + pos
+            rel = absolute - self._origin
+            switch = None
+            if rel % S == 0 and absolute > self._checked:
+                self._checked = absolute
+                if abs(speed[pos] - sys.input_speed_rad_s) > self.speed_spacing_rad_s:
+                    switch, sys = sys, self._system(speed[pos])
+                if trend:   # speeding up or slowing down: have the next grid system built ahead of time
+                    self._cache.prefetch(sys.input_speed_rad_s + math.copysign(self.speed_spacing_rad_s, trend))
+            end = min(total, pos + S - rel % S, pos + CHUNK_SAMPLES)
+            plan.append((pos, end, sys, switch))
+            pos = end
+        return plan
+
     def _dynamics(self, u: np.ndarray, cols: np.ndarray, speed: np.ndarray, theta: np.ndarray,
                   data: np.ndarray) -> None:
-        """Published outputs (ideal channels, then sensors through the sensor chain) for inputs u[n, active
-        columns] into data[n, first_dynamic:]; advances the state."""
-        st = self.settings
-        S = st.schedule_interval_samples
+        """The kept outputs (ideal channels, sensors through the sensor chain) for inputs u[n, active columns] into
+        data; advances the state. The outputs of a chunk (the product, the sensor chain) run on a second thread while
+        the next chunk is scanned (gear_rig/engine/core/pipeline.py); when they are light (few channels) that thread
+        also computes the chunks' input products W = u G two chunks ahead, so the scan thread only scans."""
         total = u.shape[0]
         contact = self.contact
         nmc = contact.n_meshes
         if self._pending is not None:
             self._map_pending(u[0], cols)
-        # the outputs of a chunk (a matrix product and the sensor chain) run on a second thread while the next
-        # chunk is scanned; two sets of chunk buffers alternate (gear_rig/engine/core/pipeline.py)
+        plan = self._plan_chunks(speed, total)
+        parts = {sys: self._product(sys, cols) for sys in {c[2] for c in plan}}
         pool = output_pool() if self.output_thread and total > CHUNK_SAMPLES // 2 else None
-        futures = [None, None]
-        slot = 0
-        pos = 0
-        done = False
-        parts = parts_of = None
+        ahead = pool is not None and self._light_outputs()
+        bufs = [self._chunk_buffers(i % 2, i % 3, end - pos, 2 * sys.n_states, len(cols), nmc)
+                for i, (pos, end, sys, _) in enumerate(plan)]
         if nmc:
             delta, ddelta = contact.delta_views(u, cols, self.reduced.layout)
+
+        def inputs(i):      # chunk i's input columns into X, and its W = u G and observed inputs u Dobs
+            pos, end, sys, _ = plan[i]
+            X, XU, XF, W, Pobs, dF, F = bufs[i]
+            XU[:] = u[pos:end]
+            np.matmul(XU, parts[sys]["G"], out=W)
+            if nmc:
+                np.matmul(XU, parts[sys]["Dobs"], out=Pobs)
+
+        futures = {}        # chunk -> its outputs' future, ("w", chunk) -> its inputs' future
+        done = False
         try:
-            while pos < total:
-                absolute = self.sample_index + pos
-                rel = absolute - self._origin
-                if rel % S == 0 and absolute > self._checked:
-                    self._checked = absolute
-                    if abs(speed[pos] - self._sys.input_speed_rad_s) > self.speed_spacing_rad_s:
-                        new = self._system(speed[pos])
-                        ufull = self._full_u(u[pos], cols, self._dF)
-                        self._z = new.causal_state(self._sys.state_at(self._z, ufull), ufull)
-                        self._sys = new
-                    trend = speed[-1] - speed[0]
-                    if trend:   # speeding up or slowing down: have the next grid system built ahead of time
-                        self._cache.prefetch(self._sys.input_speed_rad_s + math.copysign(self.speed_spacing_rad_s,
-                                                                                           trend))
-                sys = self._sys
-                end = min(total, pos + S - rel % S, pos + CHUNK_SAMPLES)
-                n = end - pos
-                if parts_of is not sys:
-                    parts, parts_of = self._product(sys, cols), sys
-                if futures[slot] is not None:       # the chunk that last used this slot's buffers is done
-                    futures[slot].result()
-                    futures[slot] = None
-                X, XU, XF, W, Pobs, dF, F = self._chunk_buffers(slot, n, 2 * sys.n_states, len(cols), nmc)
-                XU[:] = u[pos:end]
-                np.matmul(XU, parts["G"], out=W)
+            if ahead:
+                for i in range(min(2, len(plan))):
+                    futures["w", i] = pool.submit(inputs, i)
+            for i, (pos, end, sys, switch) in enumerate(plan):
+                X, XU, XF, W, Pobs, dF, F = bufs[i]
+                if switch is not None:      # the state at this sample in the new system's coordinates
+                    ufull = self._full_u(u[pos], cols, self._dF)
+                    self._z = sys.causal_state(switch.state_at(self._z, ufull), ufull)
+                    self._sys = sys
+                if i >= 2 and futures.get(i - 2) is not None:   # the chunk that last used these X buffers is done
+                    futures.pop(i - 2).result()
+                if ahead:
+                    futures.pop(("w", i)).result()
+                else:
+                    inputs(i)
                 if nmc:
-                    np.matmul(XU, parts["Dobs"], out=Pobs)
-                    contact.scan(sys, parts, W, Pobs, theta[pos:end], delta[pos:end], ddelta[pos:end], self._z,
+                    contact.scan(sys, parts[sys], W, Pobs, theta[pos:end], delta[pos:end], ddelta[pos:end], self._z,
                                  self._dF, self._active, X, dF, F, self.contact_stats)
                     XF[:] = dF
                 elif jit.HAVE_NUMBA:
                     kernels.scan(sys.lam_re, sys.lam_im, W, self._z, X)
-                else:
-                    self._numpy_scan(sys, W, X)
+                else:       # without numba: the grouped numpy recursion of gear_rig.engine.core.scan
+                    self._z = numpy_scan(sys, W, X, self._z)
                 if pool is not None:
-                    futures[slot] = pool.submit(self._outputs, X, F if nmc else None, parts, data, pos, end, slot)
+                    futures[i] = pool.submit(self._outputs, X, F if nmc else None, parts[sys], data, pos, end,
+                                             i % 2)
+                    if ahead and i + 2 < len(plan):
+                        futures["w", i + 2] = pool.submit(inputs, i + 2)
                 else:
-                    self._outputs(X, F if nmc else None, parts, data, pos, end, slot)
-                slot = 1 - slot
-                pos = end
+                    self._outputs(X, F if nmc else None, parts[sys], data, pos, end, i % 2)
             done = True
         finally:     # never leave the worker writing into this block's buffers after we return or raise
-            pending = [f for f in futures if f is not None]
+            pending = list(futures.values())
             concurrent.futures.wait(pending)
             if done:
                 for f in pending:
                     f.result()
 
-    def _chunk_buffers(self, slot: int, n: int, nz2: int, na: int, nmc: int) -> tuple:
+    def _light_outputs(self) -> bool:
+        """Whether a chunk's outputs leave the output thread room for the next chunks' input products (at most one
+        product group and eight sensor channels)."""
+        plan = self._plan
+        return plan.n_groups64 + plan.n_groups_s <= 1 and self.chain.n <= 8
+
+    def _chunk_buffers(self, slot: int, wslot: int, n: int, nz2: int, na: int, nmc: int) -> tuple:
         """The work arrays of a chunk of n samples (X [n, nz2 + na + nmc] and its input and feedback column views,
-        W [n, nz2], Pobs [n, 2 nmc], dF, F [n, nmc]), the same views for the same chunk shape (a chunk's X and F
-        are read by the output thread: one set per slot)."""
-        key = (slot, n, nz2, na, nmc)
+        W [n, nz2], Pobs [n, 2 nmc], dF, F [n, nmc]), the same views for the same chunk shape. A chunk's X and F are
+        read by the output thread (two sets, `slot`), W and Pobs may be computed two chunks ahead (three, `wslot`)."""
+        key = (slot, wslot, n, nz2, na, nmc)
         views = self._views.get(key)
         if views is None:
-            if len(self._views) > 64:
+            if len(self._views) > 96:
                 self._views.clear()
             X = self._buffer(f"X{slot}", (n, nz2 + na + nmc))
-            views = self._views[key] = (X, X[:, nz2:nz2 + na], X[:, nz2 + na:], self._buffer("W", (n, nz2)),
-                                        self._buffer("P", (n, 2 * nmc)), self._buffer("dF", (n, nmc)),
+            views = self._views[key] = (X, X[:, nz2:nz2 + na], X[:, nz2 + na:], self._buffer(f"W{wslot}", (n, nz2)),
+                                        self._buffer(f"P{wslot}", (n, 2 * nmc)), self._buffer("dF", (n, nmc)),
                                         self._buffer(f"F{slot}", (n, nmc)))
         return views
 
@@ -425,27 +451,6 @@ class Engine:
                repr(self._faults.to_dict()), st.mesh_physics, st.mesh_fluctuation, st.tooth_errors, st.contact_loss)
         return shared.start_state(self.model, key,
                                   lambda: steady_start(self, speed, accel, phi, direction, cols, torque))
-
-    def _numpy_scan(self, sys, W: np.ndarray, X: np.ndarray) -> None:
-        """The linear scan without numba: the grouped numpy recursion of gear_rig.engine.core.scan."""
-        nz = sys.n_states
-        n = W.shape[0]
-        G = 64
-        full = n // G
-        lam = sys.lam
-        z = self._z[:nz] + 1j * self._z[nz:]
-        if full:
-            sc = Scanner(lam, G)
-            w = W[:full * G, :nz] + 1j * W[:full * G, nz:]
-            zs = np.empty((full, G, nz), dtype=complex)
-            starts = sc.run(z, w.reshape(full, G, nz), zs)
-            zs = zs.reshape(full * G, nz)
-            X[:full * G, :nz], X[:full * G, nz:2 * nz] = zs.real, zs.imag
-            z = starts[full]
-        for k in range(full * G, n):
-            X[k, :nz], X[k, nz:2 * nz] = z.real, z.imag
-            z = lam * z + (W[k, :nz] + 1j * W[k, nz:])
-        self._z = split(z)
 
     def step(self, n_samples: int) -> Block:
         """The next n_samples samples of the kept channels (data may view a reused buffer)."""

@@ -5,7 +5,9 @@ nogil and BLAS releases the GIL, so the two threads run in parallel; one worker 
 are the same as computed on one thread, bit for bit.
 
 `output_pool()` is one process-wide worker (created on first use), used when the machine has at least two cores.
-`Engine.output_thread = False` keeps an engine on one thread (the samples are the same either way)."""
+`Engine.output_thread = False` keeps an engine on one thread, `use_output_thread(False)` every engine of the process
+(a process that hosts several rigs, gear_rig/ros/multi_rig.py, whose engines would queue on the one worker); the
+samples are the same either way."""
 
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 _pool: ThreadPoolExecutor | None = None
 _lock = threading.Lock()
+_enabled = True
 
 
 def _cores() -> int:
@@ -25,10 +28,16 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
+def use_output_thread(enabled: bool) -> None:
+    """Whether the engines of this process may use the output worker (default True)."""
+    global _enabled
+    _enabled = bool(enabled)
+
+
 def output_pool() -> ThreadPoolExecutor | None:
-    """The shared output worker, or None on a one-core machine."""
+    """The shared output worker, or None on a one-core machine or when switched off."""
     global _pool
-    if _cores() < 2:
+    if not _enabled or _cores() < 2:
         return None
     with _lock:
         if _pool is None:

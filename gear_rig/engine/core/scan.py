@@ -39,3 +39,26 @@ class Scanner:
             starts[g + 1] += ends[g]
         out += self.lam_pow[None, :, :] * starts[:-1, None, :]
         return starts
+
+
+def numpy_scan(sys, W: np.ndarray, X: np.ndarray, z_split: np.ndarray) -> np.ndarray:
+    """The engine's linear scan without numba: X[k, :2 nz] = z_k (split layout) for the injections W[k], in groups
+    of 64 points (`Scanner`) then point by point; returns the state after the last point (split layout)."""
+    nz = sys.n_states
+    n = W.shape[0]
+    G = 64
+    full = n // G
+    lam = sys.lam
+    z = z_split[:nz] + 1j * z_split[nz:]
+    if full:
+        sc = Scanner(lam, G)
+        w = W[:full * G, :nz] + 1j * W[:full * G, nz:]
+        zs = np.empty((full, G, nz), dtype=complex)
+        starts = sc.run(z, w.reshape(full, G, nz), zs)
+        zs = zs.reshape(full * G, nz)
+        X[:full * G, :nz], X[:full * G, nz:2 * nz] = zs.real, zs.imag
+        z = starts[full]
+    for k in range(full * G, n):
+        X[k, :nz], X[k, nz:2 * nz] = z.real, z.imag
+        z = lam * z + (W[k, :nz] + 1j * W[k, nz:])
+    return np.concatenate([z.real, z.imag], axis=-1)
