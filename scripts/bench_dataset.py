@@ -1,83 +1,142 @@
-"""Throughput of `gear-rig dataset` on the embedded LocalCluster: runs/hour with 1 and 2 workers, their ratio, and
-the per-run overhead.
+"""Throughput of `gear-rig dataset` on the embedded LocalCluster: runs per hour per worker for the example spec and
+the per-run overhead of 10 ms and 3 s runs, for this tree and for the dataset code before issue 22 in the same run.
 
-    .venv/bin/python scripts/bench_dataset.py [--spec config/datasets/example.yaml] [--runs 80]
+    .venv/bin/python scripts/bench_dataset.py [--spec config/datasets/example.yaml] [--runs 40] [--baseline REF]
 
-Generates the first --runs runs of the spec into fresh temporary directories, once with 1 worker and once with 2
-(a new cluster each; its start-up is reported apart and not counted in the throughput). The per-run overhead is
-measured with the same runs cut to 10 ms of simulated time: what a run costs besides simulating (model assembly,
-engine set-up, file, checksum, fsync, scheduling). Prints the machine's load average before and after, since the
-cores may be shared: a task whose wall time is well above its CPU time waited for a core (or for the disk).
+For each tree (this one, then a `git archive` of --baseline, default 209ac03: the commit before issue 22; "" = none),
+in a process of its own: the first --runs runs of the spec are generated into a fresh directory on a one-worker
+cluster (its start-up is not counted), then the same runs cut to 10 ms of simulated time. What a run costs besides
+simulating is its overhead: a 10 ms run is nearly all overhead (model, engine set-up, start state, file, checksum,
+fsync, scheduling); for the 3 s runs it is the wall time per run minus what the engine alone takes to step a warm
+engine through the same 3 s (measured in the same process, one thread, the spec's channels where the tree can
+select them). Prints the machine's load average: a task whose wall time is well above its CPU time waited for a
+core or the disk. Run it inside a loopback-only namespace (Dask talks TCP over 127.0.0.1), as scripts/test.sh does.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
+import json
 import os
-import shutil
+import subprocess
 import sys
+import tarfile
 import tempfile
-import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
 
-import gear_rig  # noqa: E402, F401  (pins BLAS to one thread before numpy loads)
+WORKER = r'''
+import dataclasses, json, math, shutil, sys, time
+from pathlib import Path
+import gear_rig   # pins BLAS to one thread before numpy loads
+cfg = json.loads(sys.argv[1])
+from distributed import Client
+from gear_rig.dataset import expand, load_spec
+from gear_rig.dataset.cluster import local_cluster
+from gear_rig.dataset.generate import generate
 
-
-def timed_generation(spec, runs, workers: int, root: Path) -> dict:
-    from distributed import Client
-
-    from gear_rig.dataset.cluster import local_cluster
-    from gear_rig.dataset.generate import generate
-    out = root / f"w{workers}-{runs[0].duration_s:g}s"
-    t0 = time.perf_counter()
-    with local_cluster(workers) as cluster, Client(cluster) as client:
-        client.wait_for_workers(workers)
+def generation(spec, runs, root, label):
+    out = Path(root) / label
+    with local_cluster(1) as cluster, Client(cluster) as client:
+        client.wait_for_workers(1)
         started = time.perf_counter()
         summary = generate(spec, out, client, progress=False, runs=runs)
         wall = time.perf_counter() - started
-    total = time.perf_counter() - t0
     shutil.rmtree(out, ignore_errors=True)
     if summary.failed:
         raise SystemExit(f"{len(summary.failed)} runs failed: {summary.failed[:3]}")
-    return {"workers": workers, "runs": summary.done, "wall_s": wall, "startup_s": total - wall,
-            "runs_per_hour": summary.done / wall * 3600, "task_s": summary.task_s / max(summary.done, 1),
-            "cpu_s": summary.task_cpu_s / max(summary.done, 1),
-            "mb": summary.bytes_written / 1e6}
+    return {"runs": summary.done, "wall_s": wall, "per_run_s": wall / summary.done,
+            "task_s": summary.task_s / summary.done, "cpu_s": summary.task_cpu_s / summary.done}
+
+def engine_seconds(spec, run):
+    """Seconds a warm engine takes to step through the run (one thread, the spec's channels if selectable)."""
+    from gear_rig.dataset import runner
+    from gear_rig.engine import Engine
+    scenario, _ = runner.scenario_of(run)
+    settings = runner.engine_settings(run, scenario)     # (the baseline's: every channel)
+    model = runner.model_of(run.rig_yaml)
+    best = math.inf
+    for _ in range(3):
+        eng = Engine(model, settings, seed=run.noise_seed)
+        eng.output_thread = False
+        eng.step(256)
+        t0 = time.perf_counter()
+        k = 256
+        while k < run.n_samples:
+            eng.step(min(8192, run.n_samples - k))
+            k += 8192
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+spec = load_spec(cfg["spec"])
+runs = expand(spec)[:cfg["runs"]]
+short_spec = dataclasses.replace(spec, duration_s=0.01)
+short = expand(short_spec)[:cfg["runs"]]
+full = generation(spec, runs, cfg["root"], "full")
+tiny = generation(short_spec, short, cfg["root"], "short")
+print(json.dumps({"full": full, "short": tiny, "engine_s": engine_seconds(spec, runs[0]),
+                  "duration_s": spec.duration_s, "fs": spec.sample_rate_hz, "channels": len(spec.channels or [])}))
+'''
+
+
+def baseline_tree(ref: str, where: Path) -> Path | None:
+    proc = subprocess.run(["git", "-C", str(REPO), "archive", "--format=tar", ref], capture_output=True)
+    if proc.returncode != 0:
+        print(f"baseline {ref!r}: {proc.stderr.decode().strip()}; no baseline", file=sys.stderr)
+        return None
+    out = where / "baseline"
+    out.mkdir()
+    with tempfile.TemporaryFile() as fh:
+        fh.write(proc.stdout)
+        fh.seek(0)
+        with tarfile.open(fileobj=fh) as tar:
+            tar.extractall(out, filter="data")
+    return out
+
+
+def measure(tree: Path, spec: str, runs: int, root: Path) -> dict:
+    env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1"}
+    root.mkdir(parents=True, exist_ok=True)
+    proc = subprocess.run([sys.executable, "-c", WORKER, json.dumps({"spec": spec, "runs": runs, "root": str(root)})],
+                          cwd=tree, env=env, capture_output=True, text=True, timeout=7200)
+    if proc.returncode != 0:
+        raise SystemExit(f"{tree}: {proc.stderr[-3000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--spec", default=str(REPO / "config" / "datasets" / "example.yaml"))
-    ap.add_argument("--runs", type=int, default=80, help="first N runs of the spec (default 80)")
+    ap.add_argument("--runs", type=int, default=40, help="first N runs of the spec (default 40)")
+    ap.add_argument("--baseline", default="209ac03", help="git ref of the baseline ('' = none)")
     args = ap.parse_args()
-    from gear_rig.dataset import expand, load_spec
-    spec = load_spec(args.spec)
-    runs = expand(spec)[:args.runs]
-    short_spec = dataclasses.replace(spec, duration_s=0.01)
-    short = expand(short_spec)[:args.runs]
     load0 = os.getloadavg()
-    print(f"{spec.name}: {len(runs)} runs of {spec.duration_s:g} s at {spec.sample_rate_hz:g} Hz; "
-          f"{os.cpu_count()} cores; load average before {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}")
+    print(f"{Path(args.spec).name}: first {args.runs} runs; {os.cpu_count()} cores; load average before "
+          f"{load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}")
+    rows = []
     with tempfile.TemporaryDirectory(prefix="bench_dataset_") as tmp:
-        root = Path(tmp)
-        one = timed_generation(spec, runs, 1, root)
-        two = timed_generation(spec, runs, 2, root)
-        over1 = timed_generation(short_spec, short, 1, root)
+        base = baseline_tree(args.baseline, Path(tmp)) if args.baseline else None
+        if base is not None:        # its numba cache, before anything is timed
+            subprocess.run([sys.executable, "-m", "gear_rig.engine.warm"], cwd=base, check=True, capture_output=True,
+                           env={**os.environ, "PYTHONPATH": str(base)})
+        for label, tree in (("issue 22", REPO), (f"baseline {args.baseline}", base)):
+            if tree is not None:
+                rows.append((label, measure(tree, args.spec, args.runs, Path(tmp) / label.replace(" ", "_"))))
     load1 = os.getloadavg()
-    print("| workers | runs | wall s | runs/hour | mean task s (wall) | mean task s (CPU) | cluster start-up s | MB |")
-    print("|---|---|---|---|---|---|---|---|")
-    for r in (one, two):
-        print(f"| {r['workers']} | {r['runs']} | {r['wall_s']:.1f} | {r['runs_per_hour']:.0f} | {r['task_s']:.3f} | "
-              f"{r['cpu_s']:.3f} | {r['startup_s']:.1f} | {r['mb']:.0f} |")
-    print(f"ratio 2 workers / 1 worker: {two['runs_per_hour'] / one['runs_per_hour']:.2f}x")
-    per_run_1 = one["wall_s"] / one["runs"]
-    print(f"per run on 1 worker: {per_run_1:.3f} s wall, of which {one['task_s']:.3f} s inside the task")
-    print(f"per-run overhead (runs of 0.01 s, 1 worker): {over1['wall_s'] / over1['runs']:.3f} s wall, "
-          f"{over1['task_s']:.3f} s inside the task")
+    r0 = rows[0][1]
+    print(f"runs of {r0['duration_s']:g} s at {r0['fs']:g} Hz, {r0['channels']} channels; 1 worker")
+    print("| code | runs/hour/worker | s per 3 s run (CPU) | overhead per 3 s run | s per 10 ms run (CPU) | "
+          "engine alone, 3 s |")
+    print("|---|---|---|---|---|---|")
+    for label, r in rows:
+        f, s = r["full"], r["short"]
+        print(f"| {label} | {3600 / f['per_run_s']:.0f} | {f['per_run_s']:.3f} ({f['cpu_s']:.3f}) | "
+              f"{f['per_run_s'] - r['engine_s']:.3f} | {s['per_run_s']:.3f} ({s['cpu_s']:.3f}) | {r['engine_s']:.3f} |")
+    if len(rows) == 2:
+        a, b = rows[0][1], rows[1][1]
+        print(f"runs/hour/worker: {b['full']['per_run_s'] / a['full']['per_run_s']:.2f} x the baseline; per-run "
+              f"overhead of a 10 ms run: {a['short']['per_run_s']:.3f} s against {b['short']['per_run_s']:.3f} s")
     print(f"load average after: {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f}")
     return 0
 

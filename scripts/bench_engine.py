@@ -1,196 +1,162 @@
-"""Real-time factor (simulated s per wall s) of the engine on the default rig with its default sensors and the mesh
-physics on (contact meshes: time-varying stiffness, tooth errors, contact loss), at 20, 50 and 100 kHz, steady
-(3000 rpm, 100 N m), with two bearing defects, and during a 0 -> 6000 rpm run-up, next to baselines measured in the
-same run:
-- the rig before the housing (issue 10): the housing rigid, the same sensors on the shaft nodes without the mounted
-  resonance ("grounded"; the column cost/gnd is each case's cost relative to it),
-- config/motor_rig.yaml (drive kind motor: the speed loop, ripple, load fluctuation, two encoders) against the
-  default rig's ideal drive (issue 12),
-- the same engine with the seed's linear meshes (mesh_physics='linear': the engine before the mesh physics, in its
-  new kernels),
-- scipy.signal.lsim on the full unreduced model over a short span (what a naive time integration costs),
-- the engine without numba (GEAR_RIG_NO_NUMBA=1, a subprocess, 20 kHz only),
-plus the cold-start time to the first block (new process) with a warm and with a cold numba cache.
-Best of `--repeat` runs (the machine may be shared), with the per-stage cost (ms per simulated second) of the best
-run. Single-threaded BLAS (gear_rig pins it at import).
+"""Real-time factor (simulated s per wall s) and CPU cost of the engine, next to the engine before issue 22 measured in
+the same run: the default rig (contact meshes, housing, 52 channels) steady at 3000 rpm and 100 N m with every channel
+and with the example dataset's 5 channels (config/datasets/example.yaml), a 2 s run-up 0 -> 6000 rpm (in a new process:
+its speed-grid systems are built during the run; and "warm", after a first run-up in the same process, as a fleet
+worker runs it), and config/motor_rig.yaml (speed loop, ripple, two encoders), plus the cold start to the first block.
 
-  .venv/bin/python scripts/bench_engine.py [--repeat 3] [--seconds 2]
+Every case runs in its own process (a new process per repetition, best of --repeat), alternating between this tree
+and the baseline, a `git archive` of --baseline (default 209ac03, the commit before issue 22; "" = none) into a
+temporary directory, so that both see the same machine load. The baseline has no channel selection: its 5-channel
+figure is its full run (what a dataset run cost before). RTF uses the wall clock (the engine's second thread counts);
+"CPU" is the process's CPU time per simulated second (both threads), which a shared machine disturbs less. BLAS on one
+thread (gear_rig pins it at import).
+
+  .venv/bin/python scripts/bench_engine.py [--repeat 3] [--seconds 2] [--rates 50] [--baseline REF]
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import math
+import json
 import os
 import subprocess
 import sys
+import tarfile
 import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-import scipy.signal
+REPO = Path(__file__).resolve().parent.parent
+FIVE = ["tacho", "shaft1.speed", "acc_b1a.x", "acc_b2a.x", "acc_b3a.x"]
 
-from gear_rig.engine import Engine, EngineSettings, default_sensors
+CASE = r'''
+import json, math, sys, time
+cfg = json.loads(sys.argv[1])
+t_import = time.perf_counter()
+from gear_rig.engine import Engine, EngineSettings
 from gear_rig.model.assembly import assemble
 from gear_rig.model.config_load import load_config
-from gear_rig.model.housing import rigid_housing
-from gear_rig.resources import default_config_path
-
 RPM = 2 * math.pi / 60
-STAGES = (("drive", "drive", "samples"), ("inputs", "inputs", "build_fast"), ("dynamics", None, "_dynamics"))
+model = assemble(load_config(cfg["rig"]))
+kw = {}
+if cfg["channels"] is not None and "channels" in EngineSettings.__dataclass_fields__:
+    kw["channels"] = tuple(cfg["channels"])
+fs, sim = cfg["fs"], cfg["seconds"]
 
-
-def _instrument(eng: Engine, acc: dict) -> None:
-    """Wrap each stage's method on this engine instance with a perf_counter accumulator."""
-    for label, attr, meth in STAGES:
-        obj = eng if attr is None else getattr(eng, attr)
-        fn = getattr(obj, meth)
-
-        def timed(*a, _fn=fn, _label=label, **k):
-            t0 = time.perf_counter()
-            r = _fn(*a, **k)
-            acc[_label] += time.perf_counter() - t0
-            return r
-        setattr(obj, meth, timed)
-
-
-def bench_engine(model, fs: float, sim_s: float, repeat: int, ramp: bool, physics: str = "rig", sensors=None,
-                 faults=None):
-    """(RTF, stage ms per simulated s, engine) of the best of `repeat` runs."""
-    best = None
-    for _ in range(repeat):
-        speed0 = 0.0 if ramp else 3000 * RPM
-        eng = Engine(model, EngineSettings(sample_rate_hz=fs, initial_speed_rad_s=speed0, initial_torque_n_m=100.0,
-                                           mesh_physics=physics, sensors=sensors(model, fs) if sensors else None))
-        if faults:
-            eng.set_faults(faults)
-        block = int(fs * 0.1)
+def run():
+    speed0 = 0.0 if cfg["ramp"] else 3000 * RPM
+    eng = Engine(model, EngineSettings(sample_rate_hz=fs, initial_speed_rad_s=speed0, initial_torque_n_m=100.0, **kw))
+    block = int(fs * 0.1)
+    eng.step(block)
+    if cfg["ramp"]:
+        eng.set_speed_command(6000 * RPM, ramp_s=sim)
+    t0, c0 = time.perf_counter(), time.process_time()
+    for _ in range(int(round(sim / 0.1))):
         eng.step(block)
-        if ramp:
-            eng.set_speed_command(6000 * RPM, ramp_s=sim_s)
-        acc = dict.fromkeys([s[0] for s in STAGES], 0.0)
-        _instrument(eng, acc)
-        t0 = time.perf_counter()
-        for _ in range(int(round(sim_s / 0.1))):
-            eng.step(block)
-        wall = time.perf_counter() - t0
-        if best is None or wall < best[0]:
-            best = (wall, acc, eng)
-    wall, acc, eng = best
-    acc["other"] = wall - sum(acc.values())
-    return sim_s / wall, {k: 1e3 * v / sim_s for k, v in acc.items()}, eng
+    return time.perf_counter() - t0, time.process_time() - c0, eng
+
+if cfg["cold_start"]:
+    t0 = time.perf_counter()
+    e = Engine(model, EngineSettings(sample_rate_hz=fs, initial_speed_rad_s=314.0, initial_torque_n_m=100.0, **kw))
+    e.step(500)
+    print(json.dumps({"cold_start_s": time.perf_counter() - t_import}))
+    sys.exit()
+if cfg["warm"]:
+    run()
+wall, cpu, eng = run()
+print(json.dumps({"rtf": sim / wall, "cpu_ms": 1e3 * cpu / sim, "channels": len(eng.channels),
+                  "states": eng._sys.n_states, "systems": eng._cache.built}))
+'''
 
 
-def bench_lsim(model, speed: float, repeat: int) -> float:
-    """lsim of the full model (2n states) with the engine's inputs over 0.02 s at 50 kHz."""
-    fs, n = 50_000.0, 1000
-    eng = Engine(model, EngineSettings(sample_rate_hz=fs, initial_speed_rad_s=speed, sensors=(),
-                                       mesh_physics="linear"))
-    phi = np.empty((n, 3))
-    w, acc = eng.drive.samples(0, n, phi)
-    u = eng.inputs.build(w, acc, phi, 100.0, np.ones(n), np.empty((n, eng.reduced.n_inputs)))
-    N = model.n_dof
-    Minv = np.linalg.inv(model.M)
-    A = np.block([[np.zeros((N, N)), np.eye(N)], [-Minv @ model.K, -Minv @ (model.C + speed * model.G)]])
-    B = np.vstack([np.zeros((N, u.shape[1])), Minv @ eng.reduced.B])
-    C = np.eye(2 * N)[:N]
-    t = np.arange(n) / fs
-    best = np.inf
-    for _ in range(max(1, repeat // 2)):
-        t0 = time.perf_counter()
-        scipy.signal.lsim((A, B, C, np.zeros((N, u.shape[1]))), u, t)
-        best = min(best, time.perf_counter() - t0)
-    return n / fs / best
+def baseline_tree(ref: str, where: Path) -> Path | None:
+    """`git archive ref` unpacked under `where` (None if the ref is unknown)."""
+    proc = subprocess.run(["git", "-C", str(REPO), "archive", "--format=tar", ref], capture_output=True)
+    if proc.returncode != 0:
+        print(f"baseline {ref!r}: {proc.stderr.decode().strip()}; no baseline", file=sys.stderr)
+        return None
+    out = where / "baseline"
+    out.mkdir()
+    with tempfile.TemporaryFile() as fh:
+        fh.write(proc.stdout)
+        fh.seek(0)
+        with tarfile.open(fileobj=fh) as tar:
+            tar.extractall(out, filter="data")
+    return out
 
 
-COLD_START = """
-import time; t0 = time.perf_counter()
-from gear_rig.engine import Engine, EngineSettings, default_sensors
-from gear_rig.model.assembly import assemble
-from gear_rig.model.config_load import load_config
-from gear_rig.model.housing import rigid_housing
-from gear_rig.resources import default_config_path
-e = Engine(assemble(load_config(default_config_path())), EngineSettings(sample_rate_hz=50000.0,
-           initial_speed_rad_s=314.0, initial_torque_n_m=100.0))
-e.step(500)
-print(time.perf_counter() - t0)
-"""
-
-NO_NUMBA = """
-import time
-from gear_rig.engine import Engine, EngineSettings, default_sensors
-from gear_rig.model.assembly import assemble
-from gear_rig.model.config_load import load_config
-from gear_rig.model.housing import rigid_housing
-from gear_rig.resources import default_config_path
-e = Engine(assemble(load_config(default_config_path())), EngineSettings(sample_rate_hz=20000.0,
-           initial_speed_rad_s=314.0, initial_torque_n_m=100.0))
-e.step(2000)
-t0 = time.perf_counter(); e.step(2000); print(0.1 / (time.perf_counter() - t0))
-"""
+def run_case(tree: Path, cfg: dict) -> dict:
+    env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1"}
+    proc = subprocess.run([sys.executable, "-c", CASE, json.dumps(cfg)], cwd=tree, env=env, capture_output=True,
+                          text=True, timeout=900)
+    if proc.returncode != 0:
+        raise SystemExit(f"case {cfg} in {tree} failed:\n{proc.stderr[-2000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-def _python(code: str, env: dict) -> float:
-    out = subprocess.run([sys.executable, "-c", code], env={**os.environ, **env}, capture_output=True, text=True,
-                         check=True)
-    return float(out.stdout.strip().splitlines()[-1])
-
-
-def cold_starts(repeat: int) -> tuple[float, float]:
-    """(seconds to the first block in a new process with the warm cache, with an empty cache)."""
-    warm = min(_python(COLD_START, {}) for _ in range(repeat))
-    with tempfile.TemporaryDirectory() as cache:
-        cold = _python(COLD_START, {"NUMBA_CACHE_DIR": cache})
-    return warm, cold
-
-
-def grounded_sensors(model, fs):
-    """The sensors of the rig before the housing (issue 10): the same channels, on the shaft nodes of a rigid
-    housing, without the accelerometers' mounted resonance."""
-    return tuple(dataclasses.replace(s, mounted_resonance_hz=None) for s in default_sensors(model, fs))
-
-
-BEARING_DEFECTS = {"bearing_defects": [{"bearing": "b1a", "kind": "outer", "size_mm": 0.5},
-                                       {"bearing": "b3b", "kind": "inner", "size_mm": 0.5}]}
+def best(tree: Path, cfg: dict, repeat: int) -> dict:
+    runs = [run_case(tree, cfg) for _ in range(repeat)]
+    key = "cold_start_s" if cfg["cold_start"] else "cpu_ms"
+    out = min(runs, key=lambda r: r[key])
+    if not cfg["cold_start"]:
+        out["rtf"] = max(r["rtf"] for r in runs)        # best wall and best CPU, each over the repeats
+    return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per run")
-    ap.add_argument("--rates", type=float, nargs="+", default=[20.0, 50.0, 100.0], help="sample rates, kHz")
+    ap.add_argument("--rates", type=float, nargs="+", default=[50.0], help="sample rates, kHz")
+    ap.add_argument("--baseline", default="209ac03", help="git ref of the baseline engine ('' = none)")
     args = ap.parse_args()
-    cfg = load_config(default_config_path())
-    model = assemble(cfg)
-    grounded = assemble(rigid_housing(cfg))
-    motor = assemble(load_config(Path(__file__).resolve().parent.parent / "config" / "motor_rig.yaml"))
-    base = bench_lsim(model, 3000 * RPM, args.repeat)
-    print(f"baseline: scipy.signal.lsim, full model ({2 * model.n_dof} states), 50 kHz: RTF {base:8.3f}")
-    print(f"{'fs kHz':>7} {'case':>20} {'modes':>5} {'states':>6} {'chans':>5} {'RTF':>7} {'x lsim':>7} "
-          f"{'cost/gnd':>8}   per-stage ms per simulated s")
-    cases = (("grounded, contact", grounded, False, "rig", grounded_sensors, None),
-             ("steady, linear", model, False, "linear", None, None),
-             ("steady, contact", model, False, "rig", None, None),
-             ("+2 bearing defects", model, False, "rig", None, BEARING_DEFECTS),
-             ("motor drive, 2 enc.", motor, False, "rig", None, None),
-             ("0-6000 rpm, contact", model, True, "rig", None, None))
-    for fs in [1e3 * r for r in args.rates]:
-        grounded_rtf = None
-        for label, m, ramp, physics, sensors, faults in cases:
-            rtf, stages, eng = bench_engine(m, fs, args.seconds, args.repeat, ramp, physics, sensors, faults)
-            grounded_rtf = grounded_rtf or rtf
-            st = "  ".join(f"{k} {v:5.1f}" for k, v in stages.items())
-            extra = f"  ({eng._cache.built} speed-grid systems)" if ramp else ""
-            print(f"{fs / 1e3:7.0f} {label:>20} {eng.n_modes:5d} {eng._sys.n_states:6d} {len(eng.channels):5d} "
-                  f"{rtf:7.1f} {rtf / base:7.0f} {grounded_rtf / rtf:8.2f}   {st}{extra}")
-    slow = _python(NO_NUMBA, {"GEAR_RIG_NO_NUMBA": "1"})
-    print(f"without numba (plain Python kernels), 20 kHz steady contact: RTF {slow:.3f}")
-    warm, cold = cold_starts(args.repeat)
-    print(f"cold start to the first block (new process, 50 kHz): {warm:.2f} s with a warm numba cache, "
-          f"{cold:.2f} s with an empty one")
+    default = str(REPO / "config" / "three_shaft_rig.yaml")
+    motor = str(REPO / "config" / "motor_rig.yaml")
+    load0 = os.getloadavg()
+    print(f"{os.cpu_count()} cores, load average {load0[0]:.1f} {load0[1]:.1f} {load0[2]:.1f}; best of {args.repeat}, "
+          f"{args.seconds:g} simulated s per run; baseline: {args.baseline or 'none'}")
+    with tempfile.TemporaryDirectory(prefix="bench_engine_") as tmp:
+        base = baseline_tree(args.baseline, Path(tmp)) if args.baseline else None
+        if base is not None:    # compile its kernels into its own numba cache before timing anything
+            run_case(base, {"rig": default, "fs": 5000.0, "seconds": 0.1, "ramp": False, "channels": None,
+                            "cold_start": False, "warm": False})
+        print(f"{'kHz':>4} {'case':>28} {'chans':>5} {'RTF':>7} {'CPU ms/s':>9} {'base RTF':>9} {'base CPU':>9} "
+              f"{'x RTF':>6} {'x CPU':>6}")
+        for rate in args.rates:
+            fs = 1e3 * rate
+            cases = [("default rig, all channels", default, False, None, False),
+                     ("default rig, 5 channels", default, False, FIVE, False),
+                     ("0-6000 rpm, new process", default, True, None, False),
+                     ("0-6000 rpm, warm", default, True, None, True),
+                     ("motor rig, all channels", motor, False, None, False)]
+            steady = {}
+            for label, rig, ramp, channels, warm in cases:
+                cfg = {"rig": rig, "fs": fs, "seconds": args.seconds, "ramp": ramp, "channels": channels,
+                       "cold_start": False, "warm": warm}
+                new = best(REPO, cfg, args.repeat)
+                old = best(base, cfg, args.repeat) if base is not None and not warm else None
+                if not ramp and channels is None:
+                    steady.setdefault(rig, new)
+                cols = (f"{old['rtf']:9.1f} {old['cpu_ms']:9.1f} {new['rtf'] / old['rtf']:6.2f} "
+                        f"{old['cpu_ms'] / new['cpu_ms']:6.2f}") if old else f"{'':9} {'':9} {'':6} {'':6}"
+                extra = ""
+                if ramp:
+                    ref = steady[default]
+                    extra = (f"  {new['systems']} systems; {new['rtf'] / ref['rtf']:.2f} x the steady RTF, "
+                             f"{ref['cpu_ms'] / new['cpu_ms']:.2f} x its CPU rate")
+                print(f"{rate:4.0f} {label:>28} {new['channels']:5d} {new['rtf']:7.1f} {new['cpu_ms']:9.1f} {cols}"
+                      f"{extra}", flush=True)
+        cold = {"rig": default, "fs": 50_000.0, "seconds": 0.0, "ramp": False, "channels": None, "cold_start": True,
+                "warm": False}
+        new = best(REPO, cold, args.repeat)["cold_start_s"]
+        old = best(base, cold, args.repeat)["cold_start_s"] if base is not None else float("nan")
+        print(f"cold start to the first block (new process, 50 kHz, warm numba cache): {new:.2f} s, "
+              f"baseline {old:.2f} s")
+    load1 = os.getloadavg()
+    print(f"load average after: {load1[0]:.1f} {load1[1]:.1f} {load1[2]:.1f}")
 
 
 if __name__ == "__main__":
+    t0 = time.perf_counter()
     main()
+    print(f"({time.perf_counter() - t0:.0f} s)")

@@ -24,7 +24,7 @@ from gear_rig.engine.core.columns import drive_columns, kinematic_columns
 from gear_rig.engine.core.inputs import InputBuilder
 from gear_rig.engine.core.outputs import build_outputs
 from gear_rig.engine.core.pipeline import output_pool
-from gear_rig.engine.core.products import GROUP, make_plan, product_parts, run_products
+from gear_rig.engine.core.products import GROUP32, GROUP64, make_plan, product_parts, run_products
 from gear_rig.engine.core.reduction import relayout_inputs, rigid_inertia_kg_m2
 from gear_rig.engine.core.scan import numpy_scan
 from gear_rig.engine.core.schedule import SystemCache, auto_spacing_rad_s
@@ -389,16 +389,16 @@ class Engine:
         return views
 
     def _output_buffers(self, slot: int, n: int, k: int) -> tuple:
-        """The output product's results of a chunk of n samples: Y [n, GROUP x float64 groups], and the float32
+        """The output product's results of a chunk of n samples: Y [n, GROUP64 x float64 groups], and the float32
         groups' Ys with the chunk's states in float32, Xs [n, k] (None without float32 groups)."""
         key = ("out", slot, n, k)
         views = self._views.get(key)
         if views is None:
             plan = self._plan
-            Y = self._buffer(f"Y{slot}", (n, GROUP * plan.n_groups64))
+            Y = self._buffer(f"Y{slot}", (n, GROUP64 * plan.n_groups64))
             Ys = Xs = None
             if plan.n_groups_s:
-                Ys = self._buffer(f"Ys{slot}", (n, GROUP * plan.n_groups_s), np.float32)
+                Ys = self._buffer(f"Ys{slot}", (n, GROUP32 * plan.n_groups_s), np.float32)
                 Xs = self._buffer(f"Xs{slot}", (n, k), np.float32)
             views = self._views[key] = (Y, Ys, Xs)
         return views

@@ -4,11 +4,14 @@ other rows are computed.
 
 BLAS picks its kernels by matrix shape, and OpenBLAS' result for one column of a product depends on how many other
 columns the call has (measured on this project's OpenBLAS 0.3.31: X [n, 172] @ C [172, p] differed in the last bit
-between p values for odd n, in about a quarter of the cases). So the rows computed are packed into groups of GROUP
-columns (the last group padded with zero columns) and every call is [n, K] @ [K, GROUP]: the same call shape whatever
-is asked for, and a column's position inside a call is a SIMD lane, which does not change its arithmetic (checked:
-`test_engine_channels.py`). Asking for a subset of channels then computes ceil(rows / GROUP) calls instead of all
-of them, and the kept rows are the same bits.
+between p values for odd n, in about a quarter of the cases). So the rows computed are packed into groups of a fixed
+width (GROUP64 = 24 float64 columns, GROUP32 = 16 float32 ones: whole SIMD tiles of the kernels; the last group padded
+with zero columns) and every call is [n, K] @ [K, width]: the same call shape whatever is asked for, and a column's
+position inside a call is a SIMD lane, which does not change its arithmetic (checked: `test_engine_channels.py`).
+Asking for a subset of channels then computes ceil(rows / width) calls instead of all of them, and the kept rows are
+the same bits. A call costs about 40 us plus 4.4 us per column on this machine (X [512, 172] is packed once per call):
+the default rig's 42 rows take two calls of 24 (1.25 x one call of 42), 3 rows one call of 24 (0.6 x; 0.5 x the 42 rows
+in two calls). The other rows' work is not done, but a call's fixed cost is, which is why the calls are not narrower.
 
 Precision: every row is float64 by default. `EngineSettings.sensor_product="float32"` computes the sensor rows in
 float32 from X rounded to float32 (2^-24 relative): a cheaper product whose rounding error stays far below the
@@ -24,7 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-GROUP = 16
+GROUP64 = 24         # float64 columns per call (six tiles of the 4-wide double kernels)
+GROUP32 = 16         # float32 columns per call (one 16-wide tile)
 SENSOR_PRODUCTS = ("float32", "float64")
 
 
@@ -46,11 +50,11 @@ class ProductPlan:
 
     @property
     def n_groups64(self) -> int:
-        return -(-len(self.rows64) // GROUP)
+        return -(-len(self.rows64) // GROUP64)
 
     @property
     def n_groups_s(self) -> int:
-        return -(-len(self.rows_s) // GROUP)
+        return -(-len(self.rows_s) // GROUP32)
 
 
 def make_plan(sel, n_ideal: int, n_sensor_rows: int, kept_encoders: list[int], sensor_product: str) -> ProductPlan:
@@ -70,12 +74,12 @@ def make_plan(sel, n_ideal: int, n_sensor_rows: int, kept_encoders: list[int], s
                        len(head) if in64 else 0)
 
 
-def coefficient_groups(CT: np.ndarray, dtype) -> list[np.ndarray]:
-    """C^T [K, GROUP] per group of the rows of CT [rows, K] (contiguous, in `dtype`; the last zero-padded)."""
+def coefficient_groups(CT: np.ndarray, dtype, width: int) -> list[np.ndarray]:
+    """C^T [K, width] per group of the rows of CT [rows, K] (contiguous, in `dtype`; the last zero-padded)."""
     groups = []
-    for g0 in range(0, CT.shape[0], GROUP):
-        block = CT[g0:g0 + GROUP]
-        C = np.zeros((CT.shape[1], GROUP), dtype=dtype)
+    for g0 in range(0, CT.shape[0], width):
+        block = CT[g0:g0 + width]
+        C = np.zeros((CT.shape[1], width), dtype=dtype)
         C[:, :block.shape[0]] = block.T
         groups.append(C)
     return groups
@@ -86,15 +90,15 @@ def product_parts(plan: ProductPlan, CZ: np.ndarray, D: np.ndarray, cols: np.nda
     `cols` (active inputs, then feedback): {"C64": [...], "Cs": [...]}."""
     def ct(rows):
         return np.hstack([CZ[rows], D[rows][:, cols]]) if len(rows) else np.zeros((0, CZ.shape[1] + len(cols)))
-    return {"C64": coefficient_groups(ct(plan.rows64), np.float64),
-            "Cs": coefficient_groups(ct(plan.rows_s), np.float32)}
+    return {"C64": coefficient_groups(ct(plan.rows64), np.float64, GROUP64),
+            "Cs": coefficient_groups(ct(plan.rows_s), np.float32, GROUP32)}
 
 
 def run_products(X: np.ndarray, parts: dict, Y64: np.ndarray, Ys: np.ndarray | None, Xs: np.ndarray | None) -> None:
-    """Y64[:, GROUP g: GROUP (g + 1)] = X @ C64[g]; Ys likewise from Xs = float32(X) (Xs filled here)."""
+    """Y64[:, GROUP64 g: GROUP64 (g + 1)] = X @ C64[g]; Ys likewise from Xs = float32(X) (Xs filled here)."""
     for g, C in enumerate(parts["C64"]):
-        np.matmul(X, C, out=Y64[:, GROUP * g:GROUP * (g + 1)])
+        np.matmul(X, C, out=Y64[:, GROUP64 * g:GROUP64 * (g + 1)])
     if parts["Cs"]:
         np.copyto(Xs, X, casting="same_kind")
         for g, C in enumerate(parts["Cs"]):
-            np.matmul(Xs, C, out=Ys[:, GROUP * g:GROUP * (g + 1)])
+            np.matmul(Xs, C, out=Ys[:, GROUP32 * g:GROUP32 * (g + 1)])
