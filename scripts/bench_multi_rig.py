@@ -9,9 +9,9 @@ only (each rig's late-block count, gear_rig/ros/sim_diagnostics.py): after every
 seconds, it counts the late blocks of every rig over --seconds and the processes' CPU time (/proc/<pid>/stat), and
 prints rigs, sample rate, late blocks (sum over the rigs, and the worst rig), CPU per rig (fraction of one core) and
 the machine's load average. A late block is one produced after its wall-clock deadline (gear_rig/ros/pacing.py).
-Run it inside a loopback-only network namespace:
+Run it inside a loopback-only network namespace, as scripts/test.sh makes one:
 
-  /work/shared/bin/loopback-only .venv/bin/python scripts/bench_multi_rig.py --rigs 2 4 8 --seconds 60
+  unshare -rn bash -c 'ip link set lo up && .venv/bin/python scripts/bench_multi_rig.py --rigs 2 4 8 --seconds 60'
 """
 
 from __future__ import annotations
@@ -51,6 +51,10 @@ class Diagnostics:
             if status.name.endswith(": simulation"):
                 with self.lock:
                     self.values[status.name.split(":")[0]] = {kv.key: kv.value for kv in status.values}
+
+    def clear(self) -> None:
+        with self.lock:
+            self.values.clear()
 
     def late(self, names) -> dict[str, int]:
         with self.lock:
@@ -93,6 +97,7 @@ def stop(procs: list[subprocess.Popen]) -> None:
 
 def bench(mode: str, n: int, args, diag: Diagnostics) -> dict:
     names = [f"/rig{i}/sim" for i in range(n)]
+    diag.clear()                # (the previous run's rigs had the same names)
     procs = start(mode, n, args)
     try:
         deadline = time.monotonic() + 60.0 + 15.0 * n

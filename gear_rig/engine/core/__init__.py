@@ -5,6 +5,10 @@
   inputs      the input columns of a block: unbalance, transmission error, load torque, acceleration, faults
   kernels     the diagonal modal scan and the input kernel (numba); scan: its numpy fallback
   outputs     the output rows: ideal channels, sensors' physical signals, observed mesh and encoder rows
+  selection   outputs on demand: the channels asked for, and what that leaves to compute
+  products    the output product of the kept rows, in BLAS calls of one fixed width
+  columns     the block's columns that are not product rows: kinematics, drive torque, encoders
+  shared      what the engines of one model share in a process: reductions, systems, start states
   pipeline    the second thread that computes a chunk's outputs while the next chunk is scanned
   engine      `Engine`: set-up, stepping, commands, faults (the one public entry point, gear_rig.engine.Engine)
 

@@ -113,11 +113,17 @@ class SystemCache:
             self.prefetched += 1
 
     def prefetch_path(self, from_rad_s: float, to_rad_s: float, limit: int = 16) -> None:
-        """Start building, in the order a ramp meets them, the grid systems between two speeds (at most `limit`):
-        a commanded ramp's systems are then ready, or on their way, before the speed gets there."""
-        k0, k1 = self.key(from_rad_s), self.key(to_rad_s)
-        step = 1 if k1 >= k0 else -1
-        keys = [k for k in range(k0, k1 + step, step) if k not in self._systems][:limit]
+        """Start building, in the order a ramp meets them, the grid systems a ramp from the system at from_rad_s to
+        to_rad_s switches to (at most `limit`): the engine leaves a system when the speed is more than one spacing
+        from it, so the last one is the first within a spacing of the target. They are then ready, or on their way,
+        before the speed gets there."""
+        k0 = self.key(from_rad_s)
+        step = 1 if to_rad_s >= self.origin + k0 * self.spacing else -1
+        gap = abs(to_rad_s - (self.origin + k0 * self.spacing)) - self.spacing
+        if gap <= 0:
+            return
+        last = k0 + step * math.ceil(gap / self.spacing)
+        keys = [k for k in range(k0 + step, last + step, step) if k not in self._systems][:limit]
         with self._lock:
             keys = [k for k in keys if k not in self._pending]
             if not keys:
