@@ -11,7 +11,7 @@ figure is its full run (what a dataset run cost before). RTF uses the wall clock
 "CPU" is the process's CPU time per simulated second (both threads), which a shared machine disturbs less. BLAS on one
 thread (gear_rig pins it at import).
 
-  .venv/bin/python scripts/bench_engine.py [--repeat 3] [--seconds 2] [--rates 50] [--baseline REF]
+  .venv/bin/python scripts/bench_engine.py [--repeat 3] [--seconds 2] [--rates 50] [--baseline REF] [--stages]
 """
 
 from __future__ import annotations
@@ -43,13 +43,50 @@ if cfg["channels"] is not None and "channels" in EngineSettings.__dataclass_fiel
     kw["channels"] = tuple(cfg["channels"])
 fs, sim = cfg["fs"], cfg["seconds"]
 
+import threading
+from gear_rig.engine.core import reduction
+_lock, _build = threading.Lock(), [0.0, 0]
+_init = reduction.DiscreteSystem.__init__
+
+def _timed_init(self, *a, **k):      # the CPU time of the discrete systems' builds, on whichever thread
+    t0 = time.thread_time()
+    _init(self, *a, **k)
+    with _lock:
+        _build[0] += time.thread_time() - t0
+        _build[1] += 1
+
+reduction.DiscreteSystem.__init__ = _timed_init
+STAGES = {}
+
+def instrument(eng):
+    """Per-stage CPU time (thread_time) of a one-thread engine: drive, inputs, scan, outputs (product + chain)."""
+    import gear_rig.engine.core.engine as ce
+    def wrap(obj, name, label):
+        fn = getattr(obj, name)
+        def timed(*a, **k):
+            t0 = time.thread_time()
+            r = fn(*a, **k)
+            STAGES[label] = STAGES.get(label, 0.0) + time.thread_time() - t0
+            return r
+        setattr(obj, name, timed)
+    wrap(eng.drive, "samples", "drive")
+    wrap(eng.inputs, "build_fast", "inputs")
+    wrap(eng.contact, "scan", "scan")
+    wrap(eng.chain, "process_rows", "chain")
+    wrap(eng, "_outputs", "outputs")
+    wrap(eng, "step", "step")
+
 def run():
     speed0 = 0.0 if cfg["ramp"] else 3000 * RPM
     eng = Engine(model, EngineSettings(sample_rate_hz=fs, initial_speed_rad_s=speed0, initial_torque_n_m=100.0, **kw))
     block = int(fs * 0.1)
     eng.step(block)
+    if cfg["stages"]:
+        eng.output_thread = False
+        instrument(eng)
     if cfg["ramp"]:
         eng.set_speed_command(6000 * RPM, ramp_s=sim)
+    _build[:] = [0.0, 0]
     t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(int(round(sim / 0.1))):
         eng.step(block)
@@ -64,8 +101,13 @@ if cfg["cold_start"]:
 if cfg["warm"]:
     run()
 wall, cpu, eng = run()
+stages = {k: 1e3 * v / sim for k, v in STAGES.items()}
+if stages:
+    stages["product"] = stages.pop("outputs") - stages["chain"]
+    stages["other"] = stages.pop("step") - sum(stages.values())
 print(json.dumps({"rtf": sim / wall, "cpu_ms": 1e3 * cpu / sim, "channels": len(eng.channels),
-                  "states": eng._sys.n_states, "systems": eng._cache.built}))
+                  "states": eng._sys.n_states, "systems": eng._cache.built, "build_ms": 1e3 * _build[0],
+                  "builds": _build[1], "stages": stages}))
 '''
 
 
@@ -109,6 +151,7 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per run")
     ap.add_argument("--rates", type=float, nargs="+", default=[50.0], help="sample rates, kHz")
     ap.add_argument("--baseline", default="209ac03", help="git ref of the baseline engine ('' = none)")
+    ap.add_argument("--stages", action="store_true", help="also the CPU time by stage, one thread")
     args = ap.parse_args()
     default = str(REPO / "config" / "three_shaft_rig.yaml")
     motor = str(REPO / "config" / "motor_rig.yaml")
@@ -119,7 +162,7 @@ def main() -> None:
         base = baseline_tree(args.baseline, Path(tmp)) if args.baseline else None
         if base is not None:    # compile its kernels into its own numba cache before timing anything
             run_case(base, {"rig": default, "fs": 5000.0, "seconds": 0.1, "ramp": False, "channels": None,
-                            "cold_start": False, "warm": False})
+                            "cold_start": False, "warm": False, "stages": False})
         print(f"{'kHz':>4} {'case':>28} {'chans':>5} {'RTF':>7} {'CPU ms/s':>9} {'base RTF':>9} {'base CPU':>9} "
               f"{'x RTF':>6} {'x CPU':>6}")
         for rate in args.rates:
@@ -132,7 +175,7 @@ def main() -> None:
             steady = {}
             for label, rig, ramp, channels, warm in cases:
                 cfg = {"rig": rig, "fs": fs, "seconds": args.seconds, "ramp": ramp, "channels": channels,
-                       "cold_start": False, "warm": warm}
+                       "cold_start": False, "warm": warm, "stages": False}
                 new = best(REPO, cfg, args.repeat)
                 old = best(base, cfg, args.repeat) if base is not None and not warm else None
                 if not ramp and channels is None:
@@ -142,12 +185,26 @@ def main() -> None:
                 extra = ""
                 if ramp:
                     ref = steady[default]
-                    extra = (f"  {new['systems']} systems; {new['rtf'] / ref['rtf']:.2f} x the steady RTF, "
-                             f"{ref['cpu_ms'] / new['cpu_ms']:.2f} x its CPU rate")
+                    extra = (f"  {new['systems']} systems ({new['builds']} built, {new['build_ms']:.0f} ms CPU); "
+                             f"{new['rtf'] / ref['rtf']:.2f} x the steady RTF, {ref['cpu_ms'] / new['cpu_ms']:.2f} x "
+                             f"its CPU rate")
+                    if old:
+                        extra += f"; baseline: {old['builds']} built, {old['build_ms']:.0f} ms"
                 print(f"{rate:4.0f} {label:>28} {new['channels']:5d} {new['rtf']:7.1f} {new['cpu_ms']:9.1f} {cols}"
                       f"{extra}", flush=True)
+        if args.stages:
+            print("CPU ms per simulated s by stage, one thread (the output thread off), 50 kHz, default rig:")
+            for label, channels in (("all channels", None), ("5 channels", FIVE)):
+                cfg = {"rig": default, "fs": 50_000.0, "seconds": args.seconds, "ramp": False, "channels": channels,
+                       "cold_start": False, "warm": False, "stages": True}
+                for tree, name in ((REPO, "issue 22"), (base, "baseline")):
+                    if tree is None:
+                        continue
+                    r = best(tree, cfg, args.repeat)
+                    st = "  ".join(f"{k} {v:5.1f}" for k, v in r["stages"].items())
+                    print(f"  {label:>12} {name:>9}: total {r['cpu_ms']:6.1f}  {st}")
         cold = {"rig": default, "fs": 50_000.0, "seconds": 0.0, "ramp": False, "channels": None, "cold_start": True,
-                "warm": False}
+                "warm": False, "stages": False}
         new = best(REPO, cold, args.repeat)["cold_start_s"]
         old = best(base, cold, args.repeat)["cold_start_s"] if base is not None else float("nan")
         print(f"cold start to the first block (new process, 50 kHz, warm numba cache): {new:.2f} s, "

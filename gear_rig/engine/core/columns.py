@@ -16,12 +16,15 @@ def kinematic_columns(sel, data: np.ndarray, k: int, dt: float, speed: np.ndarra
     """time, the kept shaft speeds and angles and the tacho of samples k .. k + n into data[n, kept channels]."""
     n = len(speed)
     data[:, 0] = (k + np.arange(n)) * dt
-    if len(sel.speed_shafts) == len(ratios) and np.all(np.diff(sel.speed_cols) == 1):
+    if sel.all_speeds:
         c = sel.speed_cols[0]
         np.multiply(speed[:, None], ratios[None, :], out=data[:, c:c + len(ratios)])
     elif len(sel.speed_shafts):
         data[:, sel.speed_cols] = speed[:, None] * ratios[sel.speed_shafts][None, :]
-    if len(sel.angle_shafts):
+    if sel.all_angles:
+        c = sel.angle_cols[0]
+        data[:, c:c + phi.shape[1]] = phi
+    elif len(sel.angle_shafts):
         data[:, sel.angle_cols] = phi[:, sel.angle_shafts]
     if sel.tacho_col >= 0:
         data[:, sel.tacho_col] = (np.mod(phi[:, tacho_shaft] * (pulses_per_rev / (2 * math.pi)), 1.0) < 0.5)

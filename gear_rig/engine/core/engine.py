@@ -361,11 +361,12 @@ class Engine:
                     self._outputs(X, F if nmc else None, parts[sys], data, pos, end, i % 2)
             done = True
         finally:     # never leave the worker writing into this block's buffers after we return or raise
-            pending = list(futures.values())
-            concurrent.futures.wait(pending)
-            if done:
-                for f in pending:
-                    f.result()
+            if futures:
+                pending = list(futures.values())
+                concurrent.futures.wait(pending)
+                if done:
+                    for f in pending:
+                        f.result()
 
     def _light_outputs(self) -> bool:
         """Whether a chunk's outputs leave the output thread room for the next chunks' input products (at most one

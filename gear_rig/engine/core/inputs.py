@@ -120,7 +120,16 @@ class InputBuilder:
         return out
 
     def active_columns(self, layout, torque_n_m) -> np.ndarray:
-        """The layout's columns this builder fills (others are zero): see the module docstring."""
+        """The layout's columns this builder fills (others are zero): see the module docstring (memoised per
+        layout: they depend on the faults, which make a new builder, not on the samples)."""
+        hit = getattr(self, "_active_cols", None)
+        if hit is not None and hit[0] is layout:
+            return hit[1]
+        cols = self._active_columns(layout)
+        self._active_cols = (layout, cols)
+        return cols
+
+    def _active_columns(self, layout) -> np.ndarray:
         cols = [layout.slices["unbalance"].start + np.ravel(np.column_stack([2 * self.active, 2 * self.active + 1]))]
         if self._delta_any:
             cols += [np.arange(layout.n_inputs)[layout.slices["delta"]],

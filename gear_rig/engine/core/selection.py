@@ -29,7 +29,8 @@ class ChannelSelection:
     forces); force_meshes / force_cols: the kept force channels of contact meshes (position among the contact
     meshes; the contact law's force, not a product row); sensor_rows: the kept sensor rows (indices into the layout's
     sensor rows), in block columns sensor_col0 onwards; torque_cols: the motor's and the load's torque (-1: not kept);
-    encoders: (encoder index, kernel columns, block columns) of each encoder with a kept channel."""
+    encoders: (encoder index, kernel columns, block columns) of each encoder with a kept channel; all_speeds /
+    all_angles: every shaft's speed / angle kept (then in consecutive columns)."""
 
     channels: tuple
     index: np.ndarray
@@ -46,6 +47,8 @@ class ChannelSelection:
     sensor_col0: int
     torque_cols: tuple[int, int]
     encoders: tuple
+    all_speeds: bool = False
+    all_angles: bool = False
 
 
 def check_names(names, all_names: tuple[str, ...]) -> tuple[str, ...]:
@@ -118,4 +121,5 @@ def select(layout, names, n_shafts: int, controlled: bool) -> ChannelSelection:
         angle_cols=col[kept_angle], tacho_col=int(col[tacho]), ideal_rows=product, ideal_cols=col[f + product],
         force_meshes=np.array([j for j, _ in forces], dtype=np.intp),
         force_cols=np.array([b for _, b in forces], dtype=np.intp), sensor_rows=sensors,
-        sensor_col0=int(col[s0 + sensors[0]]) if len(sensors) else -1, torque_cols=torque, encoders=tuple(encoders))
+        sensor_col0=int(col[s0 + sensors[0]]) if len(sensors) else -1, torque_cols=torque, encoders=tuple(encoders),
+        all_speeds=len(kept_speed) == ns, all_angles=len(kept_angle) == ns)
