@@ -93,27 +93,32 @@ def test_a_kept_channel_is_the_same_bits_as_in_a_full_run(models, full, rig, kin
 def test_fewer_channels_compute_less(models):
     """What is not asked for is not computed: no sensor chain, no product groups, no encoder stepped."""
     eng, _ = _run(models["motor"], channels=("tacho",))
-    assert eng.chain.n == 0 and eng._plan.n_groups64 == 0 and eng._plan.n_groups_s == 0
+    assert eng.chain.n == 0 and len(eng._plan.rows) == 0
     assert eng.selection.encoders == () and eng._twist is None
     some = Engine(models["default"], EngineSettings(sample_rate_hz=FS, channels=("acc_b1a.x", "acc_b3b.z")))
-    assert some.chain.n == 2 and some._plan.n_groups64 == 1
+    assert some.chain.n == 2 and len(some._plan.rows) == 2
 
 
-def test_float32_sensor_rows_keep_the_identity_and_stay_below_the_noise(models, full):
-    """sensor_product='float32': the kept channels are still the full float32 run's bits, and every sensor channel
-    differs from the float64 run by far less than its noise (a few of the 24-bit converter's steps)."""
-    names, data64 = full["default"]
-    eng, data32 = _run(models["default"], sensor_product="float32")
-    pick = ("acc_b2a.y", "prox_b1b.x", "gear2.z", "mesh34.force")
-    sub_eng, sub = _run(models["default"], channels=pick, sensor_product="float32")
-    cols = [names.index(c.name) for c in sub_eng.channels]
-    np.testing.assert_array_equal(sub, data32[:, cols])
-    for spec, name in zip(eng.sensor_channel_specs, names[eng.first_dynamic + eng.n_ideal:], strict=False):
-        j = names.index(name)
-        sigma = spec.noise_density * math.sqrt(spec.bandwidth_hz)      # RMS after the anti-alias filter
-        assert np.max(np.abs(data32[:, j] - data64[:, j])) < 0.2 * sigma, name
-    ideal = [names.index(n) for n in names if KINDS["gear displacement"](n) or KINDS["mesh force"](n)]
-    np.testing.assert_array_equal(data32[:, ideal], data64[:, ideal])      # the ideal rows stay float64
+def test_a_product_row_does_not_depend_on_the_rows_computed_with_it():
+    """The compiled output product (gear_rig/engine/core/products.py) in every tile position and chunk length: a row
+    alone, first or second of its tile, among many, is the same bits; and it is the dot product to rounding."""
+    from gear_rig.engine.core.products import ProductPlan, run_products
+    rng = np.random.default_rng(3)
+    def product(X, C, rows):
+        plan = ProductPlan(np.asarray(rows), np.arange(0), np.arange(0), 0)
+        parts = {"C": np.zeros((plan.width, C.shape[1]))}
+        parts["C"][:len(rows)] = C[rows]
+        Y = np.empty((X.shape[0], plan.width))
+        run_products(X, parts, Y)
+        return Y[:, :len(rows)]
+
+    for n in (1, 3, 4, 7, 512):
+        X = rng.standard_normal((n, 173))
+        C = rng.standard_normal((9, 173))
+        every = product(X, C, list(range(9)))
+        np.testing.assert_allclose(every, X @ C.T, rtol=1e-12, atol=1e-12 * np.abs(X @ C.T).max())
+        for rows in ([4], [4, 0], [0, 4], [8, 4, 2], [4, 4]):
+            np.testing.assert_array_equal(product(X, C, rows), every[:, rows])
 
 
 @pytest.mark.parametrize("channels, match", [

@@ -35,9 +35,9 @@ def warm(verbose: bool = True) -> float:
         block = eng.step(700)
         if not np.all(np.isfinite(block.data)):
             raise RuntimeError("warm-up run gave non-finite samples")
-    # the sensor chain's float32 specialisation (EngineSettings.sensor_product), with a channel selection
-    Engine(model, EngineSettings(sample_rate_hz=5_000.0, initial_speed_rad_s=200.0, sensor_product="float32",
-                                 channels=("acc_b1a.x", "prox_b1a.y")), seed=0).step(700)
+    # a channel selection (an odd number of product rows, a short chain)
+    Engine(model, EngineSettings(sample_rate_hz=5_000.0, initial_speed_rad_s=200.0,
+                                 channels=("acc_b1a.x", "prox_b1a.y", "gear1.z")), seed=0).step(700)
     seconds = time.perf_counter() - t0
     if verbose:
         where = os.environ.get("NUMBA_CACHE_DIR") or "next to the gear_rig sources"

@@ -119,9 +119,7 @@ class EngineSettings:
 
     channels: the names of the channels to compute (gear_rig/engine/core/selection.py; "time" is always the first);
     None = every channel. The others are not computed, and the kept ones are the same samples as in a run of every
-    channel. sensor_product: the precision of the sensors' rows of the output product, 'float64' (default, as the
-    ideal rows) or 'float32' (a cheaper product whose rounding stays far below the sensors' noise, but whose samples
-    then depend on the block size to float32 rounding: docs/engine.md "Speed").
+    channel.
     """
 
     sample_rate_hz: float = 50_000.0
@@ -146,7 +144,6 @@ class EngineSettings:
     tooth_errors: bool = True
     contact_loss: bool = True
     channels: tuple[str, ...] | None = None
-    sensor_product: str = "float64"
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -170,8 +167,6 @@ class EngineSettings:
             if not isinstance(self.channels, (list, tuple)) or not all(isinstance(c, str) for c in self.channels):
                 raise ConfigError(f"channels must be a list of channel names or None, got {self.channels!r}")
             object.__setattr__(self, "channels", tuple(self.channels))
-        if self.sensor_product not in ("float32", "float64"):
-            raise ConfigError(f"sensor_product must be 'float32' or 'float64', got {self.sensor_product!r}")
 
     @property
     def cutoff_hz(self) -> float:

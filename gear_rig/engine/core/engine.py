@@ -24,7 +24,7 @@ from gear_rig.engine.core.columns import drive_columns, kinematic_columns
 from gear_rig.engine.core.inputs import InputBuilder
 from gear_rig.engine.core.outputs import build_outputs
 from gear_rig.engine.core.pipeline import output_pool
-from gear_rig.engine.core.products import GROUP32, GROUP64, make_plan, product_parts, run_products
+from gear_rig.engine.core.products import make_plan, product_parts, run_products
 from gear_rig.engine.core.reduction import relayout_inputs, rigid_inertia_kg_m2
 from gear_rig.engine.core.scan import numpy_scan
 from gear_rig.engine.core.schedule import SystemCache, auto_spacing_rad_s
@@ -85,8 +85,7 @@ class Engine:
         # outputs on demand (gear_rig/engine/core/selection.py): only the channels asked for are computed
         self.selection = sel = select(layout, st.channels, len(self.shaft_names), self.controlled)
         self.channels = sel.channels
-        self._plan = make_plan(sel, layout.n_ideal, layout.n_sensor_rows, [e[0] for e in sel.encoders],
-                               st.sensor_product)
+        self._plan = make_plan(sel, layout.n_ideal, layout.n_sensor_rows, [e[0] for e in sel.encoders])
         self.chain = SensorChain(self.sensor_channel_specs, st.sample_rate_hz, seed, keep=sel.sensor_rows)
         self._faults = Faults()
         self.inputs = InputBuilder(model, self._faults, self.contact.meshes)
@@ -369,10 +368,9 @@ class Engine:
                         f.result()
 
     def _light_outputs(self) -> bool:
-        """Whether a chunk's outputs leave the output thread room for the next chunks' input products (at most one
-        product group and eight sensor channels)."""
-        plan = self._plan
-        return plan.n_groups64 + plan.n_groups_s <= 1 and self.chain.n <= 8
+        """Whether a chunk's outputs leave the output thread room for the next chunks' input products (at most eight
+        product rows and eight sensor channels)."""
+        return len(self._plan.rows) <= 8 and self.chain.n <= 8
 
     def _chunk_buffers(self, slot: int, wslot: int, n: int, nz2: int, na: int, nmc: int) -> tuple:
         """The work arrays of a chunk of n samples (X [n, nz2 + na + nmc] and its input and feedback column views,
@@ -389,36 +387,21 @@ class Engine:
                                         self._buffer(f"F{slot}", (n, nmc)))
         return views
 
-    def _output_buffers(self, slot: int, n: int, k: int) -> tuple:
-        """The output product's results of a chunk of n samples: Y [n, GROUP64 x float64 groups], and the float32
-        groups' Ys with the chunk's states in float32, Xs [n, k] (None without float32 groups)."""
-        key = ("out", slot, n, k)
-        views = self._views.get(key)
-        if views is None:
-            plan = self._plan
-            Y = self._buffer(f"Y{slot}", (n, GROUP64 * plan.n_groups64))
-            Ys = Xs = None
-            if plan.n_groups_s:
-                Ys = self._buffer(f"Ys{slot}", (n, GROUP32 * plan.n_groups_s), np.float32)
-                Xs = self._buffer(f"Xs{slot}", (n, k), np.float32)
-            views = self._views[key] = (Y, Ys, Xs)
-        return views
-
     def _outputs(self, X: np.ndarray, F: np.ndarray | None, parts: dict, data: np.ndarray, pos: int, end: int,
                  slot: int) -> None:
         """The kept outputs of one chunk from its states X (and contact forces F) into data[pos:end]: ideal
         channels, the sensor chain, the encoders' twist rows (gear_rig/engine/core/products.py). Chunks must come in
         order (the chain has state)."""
         n, plan, sel = end - pos, self._plan, self.selection
-        Y, Ys, Xs = self._output_buffers(slot, n, X.shape[1])
-        run_products(X, parts, Y, Ys, Xs)
+        Y = self._buffer(f"Y{slot}", (n, plan.width))
+        run_products(X, parts, Y)
         out = data[pos:end]
         if len(sel.ideal_cols):
             out[:, sel.ideal_cols] = Y[:, plan.ideal_y]
         if len(sel.force_cols):     # contact meshes: the tooth force of the contact law (zero when the teeth separate)
             out[:, sel.force_cols] = F[:, sel.force_meshes]
         if self.chain.n:
-            self.chain.process_rows(Y if plan.sensor_in_64 else Ys, plan.sensor_y0, out, sel.sensor_col0)
+            self.chain.process_rows(Y, plan.sensor_y0, out, sel.sensor_col0)
         if len(plan.twist_y):
             self._twist[pos:end] = Y[:, plan.twist_y]
 

@@ -81,3 +81,67 @@ def unbalance_and_mesh_inputs(speed, accel, cs, sn, torque, direction, body_shaf
             j += 2 * nm
         out[k, j] = torque[k] * direction[k]
         out[k, j + 1] = a
+
+
+@njit(refcount=False)
+def output_rows(X, C, Y):
+    """Y[k, j] = X[k] . C[j] (the output product, gear_rig/engine/core/products.py): rows in pairs (C has an even
+    number of rows), samples in fours, then one by one. The two rows of a tile are the same expression and every tile
+    runs the same code, so a row's samples are the same bits whichever rows are computed with it."""
+    n, K = X.shape
+    p = C.shape[0]
+    k = 0
+    while k + 4 <= n:
+        x0 = X[k]
+        x1 = X[k + 1]
+        x2 = X[k + 2]
+        x3 = X[k + 3]
+        for j in range(0, p, 2):
+            c = C[j]
+            d = C[j + 1]
+            s0 = 0.0
+            s1 = 0.0
+            s2 = 0.0
+            s3 = 0.0
+            t0 = 0.0
+            t1 = 0.0
+            t2 = 0.0
+            t3 = 0.0
+            for i in range(K):
+                ci = c[i]
+                di = d[i]
+                a0 = x0[i]
+                a1 = x1[i]
+                a2 = x2[i]
+                a3 = x3[i]
+                s0 += a0 * ci
+                s1 += a1 * ci
+                s2 += a2 * ci
+                s3 += a3 * ci
+                t0 += a0 * di
+                t1 += a1 * di
+                t2 += a2 * di
+                t3 += a3 * di
+            Y[k, j] = s0
+            Y[k + 1, j] = s1
+            Y[k + 2, j] = s2
+            Y[k + 3, j] = s3
+            Y[k, j + 1] = t0
+            Y[k + 1, j + 1] = t1
+            Y[k + 2, j + 1] = t2
+            Y[k + 3, j + 1] = t3
+        k += 4
+    while k < n:
+        x0 = X[k]
+        for j in range(0, p, 2):
+            c = C[j]
+            d = C[j + 1]
+            s0 = 0.0
+            t0 = 0.0
+            for i in range(K):
+                a0 = x0[i]
+                s0 += a0 * c[i]
+                t0 += a0 * d[i]
+            Y[k, j] = s0
+            Y[k, j + 1] = t0
+        k += 1

@@ -2,9 +2,9 @@
 mounted resonance, `gear_rig.engine.sensors.mounted_resonance`), seeded white noise, sensitivity, a cascade of
 second-order sections (anti-alias Butterworth filter; state carried between blocks), range clipping and ADC
 quantisation. The per-sample work is one compiled kernel (`_chain`, transposed direct form II sections as
-scipy.signal.sosfilt) over runs of consecutive channels with the same chain: per sample, each section runs over every
-channel of a run in one vectorised pass (the channels' recursions are independent; one channel after another, each a
-serial recursion over its samples, took 5x as long). It reads and writes the block's sample-major layout and is
+scipy.signal.sosfilt) over groups of up to 8 channels with the same chain: each section runs over a whole block for
+the 8 channels at once, their recursions interleaved (one channel's recursion waits on its own previous sample; 8
+independent ones keep the floating-point units busy). It reads and writes the block's sample-major layout and is
 compiled without fast-math, so a channel's samples do not depend on which channels are computed with it (the engine
 computes only the channels asked for: `keep`).
 
@@ -103,7 +103,7 @@ def _sections4(w, n, coef, st, j0, count):
 @njit(refcount=False, exact=True)
 def _chain(Y, y0, out, o0, groups, lane_col, pre, pre_zi, sos, zi, noise_u, noise_n, ncol, u_scale, u_offset, sigma,
            gain, lo, hi, lsb, inv_lsb, qmax, w):
-    """Kept channels Y[k, y0 + c] (physical units; float64 or float32) into out[k, o0 + c], in lane groups:
+    """Kept channels Y[k, y0 + c] (physical units) into out[k, o0 + c], in lane groups:
     groups[g] = (first lane, lanes 8 or 4, mechanical sections, filter sections, limiter mode, noise kind, channels)
     of channels with the same chain; lane j reads channel lane_col[j] (a group's spare lanes repeat its last channel,
     which they do not write). Each stage runs over a whole block for a group before the next: the channel's
@@ -309,8 +309,8 @@ class SensorChain:
         return k[:count]
 
     def process_rows(self, Y: np.ndarray, y0: int, out: np.ndarray, out_col0: int = 0) -> np.ndarray:
-        """Sensor outputs of the physical signals Y[n, y0 + kept channel] (sample-major, C-contiguous rows; float64 or
-        float32) into out[n, out_col0 + kept channel]; returns out."""
+        """Sensor outputs of the physical signals Y[n, y0 + kept channel] (sample-major, C-contiguous rows) into
+        out[n, out_col0 + kept channel]; returns out."""
         n = Y.shape[0]
         nu, nn = self.n_uniform, self.n_normal
         noise_u = (self._int16(n * nu).reshape(n, nu) if nu else np.zeros((n, 1), dtype=np.int16))
