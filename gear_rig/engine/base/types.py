@@ -144,6 +144,10 @@ class EngineSettings:
     True = errors drawn from each gear's accuracy_grade with instance_seed), contact_loss (False = teeth never
     separate). instance_seed picks one physical gearbox of the drawing (tooth errors), independent of the noise
     seed given to the Engine.
+
+    channels: the names of the channels to compute (gear_rig/engine/core/selection.py; "time" is always the first);
+    None = every channel. The others are not computed, and the kept ones are the same samples as in a run of every
+    channel.
     """
 
     sample_rate_hz: float = 50_000.0
@@ -167,6 +171,7 @@ class EngineSettings:
     mesh_fluctuation: bool = True
     tooth_errors: bool = True
     contact_loss: bool = True
+    channels: tuple[str, ...] | None = None
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -186,6 +191,10 @@ class EngineSettings:
             raise ConfigError(f"max_cached_systems must be in 1..1024, got {self.max_cached_systems}")
         if self.tacho_pulses_per_rev < 1:
             raise ConfigError(f"tacho_pulses_per_rev must be >= 1, got {self.tacho_pulses_per_rev}")
+        if self.channels is not None:
+            if not isinstance(self.channels, (list, tuple)) or not all(isinstance(c, str) for c in self.channels):
+                raise ConfigError(f"channels must be a list of channel names or None, got {self.channels!r}")
+            object.__setattr__(self, "channels", tuple(self.channels))
 
     @property
     def cutoff_hz(self) -> float:

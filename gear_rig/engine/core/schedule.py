@@ -15,10 +15,11 @@ change over 0-6000 rpm) then needs one or two systems for a whole run-up; a rig 
 fine grid. `EngineSettings.speed_tolerance_rad_s` overrides the automatic spacing.
 
 The grid is anchored at the run's initial speed (a steady run uses the exact system), at origin + j x spacing.
-Systems are kept in a bounded least-recently-used cache (`max_systems`). During a run-up the engine asks for the
-next grid system ahead of time (`prefetch`): it is built on a background thread (LAPACK releases the GIL, so on a
-multi-core machine the build overlaps the simulation) and is the same system a synchronous build gives, so the
-samples do not depend on the timing.
+Systems are kept in a bounded least-recently-used cache (`max_systems`), and shared by the engines of one reduction
+(gear_rig/engine/core/shared.py: a fleet worker's run-ups build each grid system once). When a ramp is commanded the
+engine asks for every grid system on its way (`prefetch_path`), and during a run-up for the next one (`prefetch`):
+they are built on a background thread (LAPACK releases the GIL, so on a multi-core machine the build overlaps the
+simulation) and are the same systems a synchronous build gives, so the samples do not depend on the timing.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from concurrent.futures import Future, ThreadPoolExecutor
 import numpy as np
 import scipy.optimize
 
+from gear_rig.engine.core import shared
 from gear_rig.engine.core.reduction import DiscreteSystem, ReducedModel
 
 MIN_SPACING_RAD_S = 0.5
@@ -82,7 +84,7 @@ class SystemCache:
         return round((speed_rad_s - self.origin) / self.spacing)
 
     def _build(self, key: int) -> DiscreteSystem:
-        return DiscreteSystem(self.reduced, self.origin + key * self.spacing, self.dt)
+        return shared.system(self.reduced, self.origin + key * self.spacing, self.dt)   # shared by its engines
 
     def get(self, speed_rad_s: float) -> DiscreteSystem:
         key = self.key(speed_rad_s)
@@ -109,6 +111,28 @@ class SystemCache:
                 self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="gear_rig_schedule")
             self._pending[key] = self._pool.submit(self._build, key)
             self.prefetched += 1
+
+    def prefetch_path(self, from_rad_s: float, to_rad_s: float, limit: int = 16) -> None:
+        """Start building, in the order a ramp meets them, the grid systems a ramp from the system at from_rad_s to
+        to_rad_s switches to (at most `limit`): the engine leaves a system when the speed is more than one spacing
+        from it, so the last one is the first within a spacing of the target. They are then ready, or on their way,
+        before the speed gets there."""
+        k0 = self.key(from_rad_s)
+        step = 1 if to_rad_s >= self.origin + k0 * self.spacing else -1
+        gap = abs(to_rad_s - (self.origin + k0 * self.spacing)) - self.spacing
+        if gap <= 0:
+            return
+        last = k0 + step * math.ceil(gap / self.spacing)
+        keys = [k for k in range(k0 + step, last + step, step) if k not in self._systems][:limit]
+        with self._lock:
+            keys = [k for k in keys if k not in self._pending]
+            if not keys:
+                return
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="gear_rig_schedule")
+            for k in keys:
+                self._pending[k] = self._pool.submit(self._build, k)
+                self.prefetched += 1
 
     def close(self) -> None:
         if self._pool is not None:
