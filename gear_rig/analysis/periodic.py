@@ -166,7 +166,7 @@ def line_set(forcing: set[int], offsets: set[int], hops: int, n_max: int) -> np.
 
 
 def torque_shape(model) -> np.ndarray:
-    """The balanced load-torque vector per N m, the engine's (gear_rig/engine/core/reduction.py): |r_load| on the motor's
+    """The balanced load-torque vector per N m, the engine core reduction.py's: |r_load| on the motor's
     DOF (the drive's motor inertia, else theta_z of the input shaft's node 0) and -sign(r_load) on the load's (the
     drive's load inertia, else theta_z of the load shaft's last node); times the input speed's sign."""
     f = np.zeros(model.n_dof)
