@@ -1,9 +1,10 @@
 """The engine's start state: the state before the first sample is the steady response to the inputs frozen at
 sample 0 (speed, acceleration, load torque, faults): the static deflection under their constant part plus the
 periodic steady state of unbalance, TE, defects and the meshes' linearised stiffness fluctuation at the current
-speed (at standstill: the static deflection under the whole input). Every input is a sum of functions of one shaft
-angle each, so each shaft's part is a Fourier series sampled on a grid of STEADY_GRID angles per revolution, and its
-response is the discrete system's harmonic response (`DiscreteSystem.harmonic_response`).
+speed (at standstill: the static deflection under the whole input). The contact meshes' feedback is linearised
+about the static deflection, tooth errors included (`MeshContact.add_periodic_force`). Every input is a sum of
+functions of one shaft angle each, so each shaft's part is a Fourier series sampled on a grid of STEADY_GRID angles
+per revolution, and its response is the discrete system's harmonic response (`DiscreteSystem.harmonic_response`).
 """
 
 from __future__ import annotations
@@ -43,8 +44,8 @@ def steady_start(engine, speed: float, accel: float, phi: np.ndarray, direction:
     f0[:, cols] = engine.inputs.build(full[0][:1], full[1][:1], ph, torque, full[2][:1],
                                       np.empty((1, len(cols))), cols)
     engine.contact.add_periodic_force(None, None, torque, f0, engine._fb_cols)
-    dc -= (ns - 1) * f0[0]             # each shaft's grid held the others at angle 0
-    dc[engine._fb_cols] = f0[0, engine._fb_cols]
+    dc -= (ns - 1) * f0[0]             # each shaft's grid held the others at angle 0 (the feedback columns hold
+                                       # each shaft's own function only: f0 has none, their means add up)
     a = np.vstack([dc[None, :].astype(complex)] + parts)
     z, y = engine._sys.harmonic_response(np.concatenate(mus), a)
     return z, f0[0, engine._fb_cols].copy(), np.concatenate(mus), y

@@ -71,6 +71,8 @@ class MeshContact:
         shafts = [s.name for s in self.model.config.shafts]
         self._driving_shaft = [shafts.index(self.model.config.gear(self.model.train.meshes[t.mesh].driving_gear).shaft)
                                for t in tables]
+        self._driven_shaft = [shafts.index(self.model.config.gear(self.model.train.meshes[t.mesh].driven_gear).shaft)
+                              for t in tables]
         return tables
 
     def set_faults(self, faults) -> None:
@@ -96,25 +98,39 @@ class MeshContact:
         return delta, ddelta
 
     def add_periodic_force(self, shaft, theta, torque_n_m, f, fb_cols) -> None:
-        """Start state: add the contact feedback linearised about the static mesh deflection, dF = (K(theta) - k_m)
-        p0 with K the ideal pairs' summed stiffness and p0 = F0 / k_m (the loaded transmission error of ideal
-        gears), for the meshes whose driving gear is on `shaft`, at that shaft's angles theta[N] (rad); other
-        shafts' angles are 0. shaft None: the constant part (zero: the mean of K is k_m). The tooth errors'
-        hunting-period part is left to the start transient (a few mesh periods)."""
+        """Start state: add the contact feedback linearised about the static mesh deflection,
+        dF = (K(theta) - k_m) p0 - sum_l k_l(theta) e_l(theta), K the summed stiffness of the pairs in contact,
+        p0 = F0 / k_m (the loaded transmission error of ideal gears) and e_l the pairs' separations (tooth errors).
+        Both parts are sums of functions of one shaft angle each: the pair stiffness and the driving gear's tooth
+        deviations follow the driving gear's shaft (its tooth in contact and the mesh phase are functions of that
+        shaft's angle), the driven gear's deviations follow the driven gear's shaft. So the meshes whose driving
+        gear is on `shaft` get (K - k_m) p0 - sum k e1, those whose driven gear is on it get - sum k e2, at that
+        shaft's angles theta[N] (rad; other shafts at 0). shaft None: the constant part (none: each shaft's
+        function carries its own mean). A damaged tooth's stiffness counts with its own gear's shaft (a pair of two
+        damaged teeth is linearised as the sum of the two)."""
         if shaft is None or not self.tables:
             return
         from gear_rig.model.excitation import mesh_excitations
         exc = mesh_excitations(self.model)
         for j, t in enumerate(self.tables):
-            if t.model != 1 or self._driving_shaft[j] != shaft:
+            if t.model != 1 or shaft not in (self._driving_shaft[j], self._driven_shaft[j]):
                 continue
             ratio = self.model.train.speed_ratio[self.model.config.shafts[shaft].name]
             phase = t.phase_rate / ratio * theta + t.phase_offset      # theta is this shaft's own angle
-            ideal = MeshTables(**{**t.__dict__, "v1": np.zeros_like(t.v1), "v2": np.zeros_like(t.v2),
-                                  "e1": np.zeros_like(t.e1), "e2": np.zeros_like(t.e2)})
-            K = ideal.pair_values(phase)[0].sum(axis=1)
             p0 = exc[t.mesh].force_per_load_torque_per_m * torque_n_m / t.stiffness_n_per_m
-            f[:, fb_cols[j]] += (K - t.stiffness_n_per_m) * p0
+            zero = dict(v1=np.zeros_like(t.v1), v2=np.zeros_like(t.v2), e1=np.zeros_like(t.e1),
+                        e2=np.zeros_like(t.e2))
+            if shaft == self._driving_shaft[j]:
+                own = MeshTables(**{**t.__dict__, **zero, "v1": t.v1, "e1": t.e1})
+                k, e = own.pair_values(phase)
+                f[:, fb_cols[j]] += (k.sum(axis=1) - t.stiffness_n_per_m) * p0 - (k * e).sum(axis=1)
+            if shaft == self._driven_shaft[j]:
+                own = MeshTables(**{**t.__dict__, **zero, "v2": t.v2, "e2": t.e2})
+                k, e = own.pair_values(phase)
+                f[:, fb_cols[j]] -= (k * e).sum(axis=1)
+                if t.v2.any():
+                    ideal = MeshTables(**{**t.__dict__, **zero}).pair_values(phase)[0].sum(axis=1)
+                    f[:, fb_cols[j]] += (k.sum(axis=1) - ideal) * p0
 
     def scan(self, sys, parts, W, P, theta, delta, ddelta, z, dF, active, X, dFout, Fout, stats) -> None:
         a = self._arrays
