@@ -170,7 +170,8 @@ class Mesh:
     (no fluctuation). stiffness_from_geometry: the mesh stiffness (modal analysis, and the mean of the
     time-varying stiffness) is the potential-energy model's own mean instead of stiffness_n_per_m.
     backlash_m: normal backlash along the line of action (m); None = the recommended minimum for the centre
-    distance and module."""
+    distance and module. hunting_tooth: the tooth counts must have no common factor (checked when read), so every
+    tooth of one gear meets every tooth of the other (`gear_rig.model.geartrain.tooth_pairing`)."""
 
     name: str
     gear_a: str
@@ -185,6 +186,7 @@ class Mesh:
     tooth_stiffness: str = "potential_energy"
     stiffness_from_geometry: bool = False
     backlash_m: float | None = None
+    hunting_tooth: bool = False
 
 
 @dataclass(frozen=True)
@@ -323,6 +325,7 @@ class RigConfig:
     materials: tuple[Material, ...] = ()
     source_yaml: str = ""
     housing: Housing = field(default_factory=RigidHousing)
+    variability: object | None = None    # gear_rig.model.variability.Variability (the `variability:` section)
 
     def shaft(self, name: str) -> Shaft:
         return next(s for s in self.shafts if s.name == name)

@@ -28,6 +28,7 @@ from gear_rig.model.config_drive import parse_drive
 from gear_rig.model.geartrain import resolve_gear_train
 from gear_rig.model.housing.load import parse_housing, resolve_bearing_points
 from gear_rig.model.schema import Section, quote
+from gear_rig.model.variability.spec import check_variability, parse_variability
 
 # Bounds of every YAML/JSON document gear_rig reads (rig files, scenarios, params files, the `faults` and
 # `sensors` parameters, configs inside recordings): real ones are a few KB, 5 levels deep; these stop alias bombs,
@@ -439,10 +440,16 @@ def _mesh(sec: Section, gears: dict) -> Mesh:
     from_geometry = sec.has("stiffness_n_per_m") and sec.raw("stiffness_n_per_m") == "geometry"
     stiffness = float("nan") if from_geometry else sec.number("stiffness_n_per_m", gt=0, le=MAX_STIFFNESS)
     backlash = sec.number("backlash_m", None, ge=0, le=0.01) if sec.has("backlash_m") else None
+    hunting = sec.boolean("hunting_tooth", False)
+    if hunting:
+        za, zb = gears[a].teeth, gears[b].teeth
+        if math.gcd(za, zb) != 1:
+            raise ConfigError(f"{sec.key_path('hunting_tooth')}: {a} has {za} and {b} {zb} teeth, with the common "
+                              f"factor {math.gcd(za, zb)}; a hunting-tooth pair needs tooth counts without one")
     mesh = Mesh(name, a, b, stiffness, sec.number("damping_n_s_per_m", 0.0, ge=0, le=MAX_STIFFNESS),
                 math.radians(sec.number("azimuth_deg", ge=0, lt=360)), tuple(harmonics), ratio,
                 sec.string("element", "consistent", choices=("consistent", "paper")), model, tooth_stiffness,
-                from_geometry, backlash)
+                from_geometry, backlash, hunting)
     sec.finish()
     return mesh
 
@@ -489,12 +496,14 @@ def _parse(doc: Section, text: str) -> RigConfig:
     drive = parse_drive(doc.section("drive"), shafts, bodies, bearings)
     damping = _damping(doc.section("damping", None))
     housing = parse_housing(doc.section("housing", None))
+    variability = parse_variability(doc.section("variability", None))
     doc.finish()
     body_names = {b.name for b in disks} | set(gears)
     cfg = RigConfig(name, tuple(shafts.values()), tuple(disks), tuple(gears.values()),
                     resolve_bearing_points(tuple(bearings.values()), housing, body_names),
-                    tuple(meshes.values()), drive, damping, tuple(materials.values()), text, housing)
+                    tuple(meshes.values()), drive, damping, tuple(materials.values()), text, housing, variability)
     resolve_gear_train(cfg)  # raises if the train cannot turn
+    check_variability(variability, cfg)
     return _geometry_stiffness(cfg)
 
 

@@ -147,3 +147,35 @@ def _resolve_mesh(cfg: RigConfig, k: int, shaft_of: dict, ratio: dict, depth: di
         base_radius_driving_m=gi.base_radius_m, base_radius_driven_m=gj.base_radius_m,
         stiffness_n_per_m=mesh.stiffness_n_per_m, damping_n_s_per_m=mesh.damping_n_s_per_m,
         driving_teeth=gi.teeth, element=mesh.element)
+
+
+@dataclass(frozen=True)
+class ToothPairing:
+    """How the teeth of a mesh's two gears meet: z_a, z_b teeth, their greatest common factor, the hunting period
+    (tooth pairs, lcm(z_a, z_b), after which the same teeth meet again), the revolutions of each gear in that period,
+    and whether the pair is a hunting-tooth pair (common factor 1: every tooth meets every tooth)."""
+
+    mesh: str
+    teeth_a: int
+    teeth_b: int
+    common_factor: int
+    hunting_period_pairs: int
+    revolutions_a: int
+    revolutions_b: int
+
+    @property
+    def hunting(self) -> bool:
+        return self.common_factor == 1
+
+
+def tooth_pairing(config: RigConfig) -> tuple[ToothPairing, ...]:
+    """Every mesh's ToothPairing: with a common factor g > 1 a gear's tooth meets only every g-th tooth of its mate, and
+    the whole mesh repeats after z_b / g revolutions of gear a, so a fault on one gear shows in the other's
+    synchronous average too (docs/variability.md, "Hunting-tooth gear sets")."""
+    out = []
+    for m in config.meshes:
+        za, zb = config.gear(m.gear_a).teeth, config.gear(m.gear_b).teeth
+        g = math.gcd(za, zb)
+        period = za * zb // g
+        out.append(ToothPairing(m.name, za, zb, g, period, period // za, period // zb))
+    return tuple(out)

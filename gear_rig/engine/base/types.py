@@ -114,8 +114,10 @@ class EngineSettings:
     linear), 'linear' = every mesh the seed's linear mesh. For contact meshes, three switches turn the new
     mechanisms off one by one: mesh_fluctuation (False = constant stiffness), tooth_errors (False = perfect teeth;
     True = errors drawn from each gear's accuracy_grade with instance_seed), contact_loss (False = teeth never
-    separate). instance_seed picks one physical gearbox of the drawing (tooth errors), independent of the noise
-    seed given to the Engine.
+    separate). instance_seed picks one physical gearbox of the drawing (tooth errors; with a rig `variability`
+    section also its residual unbalance, coupling alignment, probe runout and bearing clearances), independent of the
+    run seed given to the Engine (noise and the run's day: oil temperature, set points). variability False: the
+    rig's `variability` section is ignored (a nominal unit on a nominal day; docs/variability.md).
     """
 
     sample_rate_hz: float = 50_000.0
@@ -139,6 +141,7 @@ class EngineSettings:
     mesh_fluctuation: bool = True
     tooth_errors: bool = True
     contact_loss: bool = True
+    variability: bool = True
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self):

@@ -28,6 +28,7 @@ from gear_rig.engine.core.reduction import ReducedModel, relayout_inputs, rigid_
 from gear_rig.engine.core.scan import Scanner
 from gear_rig.engine.core.schedule import SystemCache, auto_spacing_rad_s
 from gear_rig.engine.core.start_state import steady_start
+from gear_rig.engine.core.unit import UnitDay
 from gear_rig.engine.drive.ideal import Drive
 from gear_rig.engine.faults import Faults
 from gear_rig.engine.mesh.contact import MeshContact
@@ -44,8 +45,12 @@ class Engine:
 
     def __init__(self, model, settings: EngineSettings | None = None, seed: int = 0):
         jit.warn_if_slow()
-        self.base_model, self.settings = model, settings or EngineSettings()
+        self.settings = settings or EngineSettings()
         st = self.settings
+        self.unit = UnitDay(model, st, seed)        # the instance and its day (docs/variability.md)
+        model = self.base_model = self.unit.model
+        speed0 = st.initial_speed_rad_s * self.unit.speed_offset()
+        torque0 = st.initial_torque_n_m * (float(self.unit.load_factor(0, 1)[0]) if self.unit.varies_load else 1.0)
         self.dt = 1.0 / st.sample_rate_hz
         self.sensors = st.sensors if st.sensors is not None else default_sensors(model, st.sample_rate_hz)
         cfg = model.config
@@ -64,17 +69,20 @@ class Engine:
                       else load_shaft(model))
             self.drive = ControlledDrive(cfg.drive, ratios, st.sample_rate_hz, rigid_inertia_kg_m2(model),
                                          model.train.speed_ratio[s_load], self.shaft_names.index(s_load),
-                                         st.initial_speed_rad_s, st.initial_torque_n_m, self.direction0,
+                                         speed0, torque0, self.direction0,
                                          np.random.SeedSequence(seed, spawn_key=(12, 0)),
                                          phase_rates=self.contact.phase_rates,
                                          phase_periods=self.contact.phase_periods,
                                          phase_offsets=self.contact.phase_offsets,
-                                         input_shaft=self.shaft_names.index(cfg.drive.shaft))
+                                         input_shaft=self.shaft_names.index(cfg.drive.shaft),
+                                         command_rad_s=st.initial_speed_rad_s)
+            if self.unit.varies_speed:      # the set point the run holds: the command times the run's factor
+                self.drive.setpoint_factor = self.unit.speed_factor
         else:
             self.drive = Drive(ratios, st.sample_rate_hz, st.motor_time_constant_s, st.max_accel_rad_s2,
-                               st.initial_speed_rad_s, phase_rates=self.contact.phase_rates,
+                               speed0, phase_rates=self.contact.phase_rates,
                                phase_periods=self.contact.phase_periods, phase_offsets=self.contact.phase_offsets)
-            self.drive.command = st.initial_speed_rad_s
+            self.drive.command = speed0
         self._torque = (0, float(st.initial_torque_n_m), float(st.initial_torque_n_m), 0)  # (k0, from, to, samples)
         layout = build_outputs(model, st, self.sensors, self.shaft_names, self.contact.meshes, self.controlled, seed)
         self.output_rows, self.channels = layout.rows, layout.channels
@@ -85,7 +93,13 @@ class Engine:
         self.extra_first, self._mesh_force_rows = layout.extra_first, layout.mesh_force_rows
         self.chain = SensorChain(self.sensor_channel_specs, st.sample_rate_hz, seed)
         self._faults = Faults()
-        self.inputs = InputBuilder(model, self._faults, self.contact.meshes)
+        self._coupling, self._couplings = self._coupling_for(self._faults)
+        self.inputs = InputBuilder(model, self._faults, self.contact.meshes,
+                                   residual_unbalance=self.unit.instance.unbalance, coupling=self._coupling)
+        self.runout = self.unit.probe_runout(model, self.sensor_channel_specs, self.shaft_names)
+        self.mesh_conditions = self.unit.mesh_conditions(model, self.contact.meshes)
+        if self.mesh_conditions is not None:
+            self.contact.set_conditions(*self.mesh_conditions.at(0))
         self.seed = seed
         self._defect_bearings: tuple[str, ...] = ()
         self.bearing_defects = None          # BearingDefectSet of the faults' localized bearing defects
@@ -113,7 +127,7 @@ class Engine:
         st = self.settings
         self.model = model
         self.reduced = ReducedModel(model, st.cutoff_hz, self.output_rows, st.motor_node, st.load_node,
-                                    self._defect_bearings)
+                                    self._defect_bearings, self._couplings)
         lay = self.reduced.layout
         self.bearing_loads = (BearingLoads(model, self.reduced.B[:, lay.slices["torque"].start], self._defect_bearings)
                               if self._defect_bearings else None)
@@ -133,6 +147,22 @@ class Engine:
         self._bearing_cols = lay.columns(["bearing"])
         obs0 = self.n_published
         self._obs_rows = np.arange(obs0, obs0 + 2 * self.contact.n_meshes)
+
+    def _coupling_for(self, faults):
+        """(InputBuilder's coupling spec or None, the reduction's coupling nodes) of the drive coupling's
+        misalignment: a `coupling_misalignment` fault's, else the instance's healthy one (docs/variability.md)."""
+        cfg = self.base_model.config
+        if faults.coupling_misalignment:
+            m = faults.coupling_misalignment[0].misalignment(cfg)
+        else:
+            m = self.unit.instance.misalignment
+        if m is None or m.is_zero:
+            return None, ()
+        from gear_rig.model.excitation import load_shaft
+        motor = cfg.drive.motor
+        node = motor.node if motor is not None and motor.node is not None else self.settings.motor_node
+        per_load = abs(self.base_model.train.speed_ratio[load_shaft(self.base_model)])
+        return (self.shaft_names.index(cfg.drive.shaft), m, per_load), ((cfg.drive.shaft, int(node)),)
 
     def _system(self, speed: float):
         return self._cache.get(speed)
@@ -188,6 +218,8 @@ class Engine:
             raise ConfigError(f"speed command must be finite, got {rad_s!r}")
         if not (math.isfinite(ramp_s) and ramp_s >= 0):
             raise ConfigError(f"ramp_s must be a finite number >= 0, got {ramp_s!r}")
+        if not self.controlled:     # an ideal drive holds the run's set-point offset (a motor drive: its loop)
+            rad_s = rad_s * self.unit.speed_offset()
         self.drive.set_command(self.sample_index, float(rad_s), float(ramp_s))
 
     @property
@@ -217,12 +249,14 @@ class Engine:
         faults = faults.resolved(self.base_model)
         defect_bearings = tuple(b.name for b in self.base_model.config.bearings
                                 if any(d.bearing == b.name for d in faults.bearing_defects))
+        coupling, couplings = self._coupling_for(faults)
         if (faults.bearing_stiffness_loss != self._faults.bearing_stiffness_loss
-                or defect_bearings != self._defect_bearings):
+                or defect_bearings != self._defect_bearings or couplings != self._couplings):
             # a new reduction: stiffness loss changes the model, a defect bearing adds input columns
             if self._pending is None:   # the state is mapped to the new model at the next step (needs u_k)
                 self._pending = (self._sys, self.reduced, self._z.copy())
             self._defect_bearings = defect_bearings
+            self._couplings = couplings
             self._set_reduced(with_bearing_loss(self.base_model, faults))
             self._sys = self._system(self._sys.input_speed_rad_s)
             self._origin = self.sample_index
@@ -237,7 +271,9 @@ class Engine:
             self._load_interval = -1
         self.contact.set_faults(faults)
         self._faults = faults
-        self.inputs = InputBuilder(self.model, faults, self.contact.meshes)
+        self._coupling = coupling
+        self.inputs = InputBuilder(self.model, faults, self.contact.meshes,
+                                   residual_unbalance=self.unit.instance.unbalance, coupling=coupling)
 
     def shaft_speeds_rad_s(self) -> dict:
         w = self.input_speed_rad_s
@@ -307,6 +343,11 @@ class Engine:
                                                                                            trend))
                 sys = self._sys
                 end = min(total, pos + S - rel % S, pos + CHUNK_SAMPLES)
+                mc = self.mesh_conditions
+                if mc is not None:          # the day's mesh conditions, updated at fixed sample indices
+                    if mc.due(absolute):
+                        contact.set_conditions(*mc.at(absolute))
+                    end = min(end, pos + mc.next_update(absolute) - absolute)
                 n = end - pos
                 parts = self._product(sys, cols)
                 nz2 = 2 * sys.n_states
@@ -351,6 +392,8 @@ class Engine:
         channels, the sensor chain, the encoders' twist rows. Chunks must come in order (the chain has state)."""
         Y = self._buffer(f"Y{slot}", (end - pos, self.n_published))
         np.matmul(X, parts["CTT"], out=Y)
+        if self.runout is not None:         # the probe tracks' runout, in the gap the probes measure
+            Y[:, self.n_ideal + self.runout.rows] += self._runout[pos:end]
         f = self.first_dynamic
         if F is not None:   # contact meshes: the tooth force of the contact law (exactly zero when the teeth separate)
             Y[:, self._mesh_force_rows] = F
@@ -433,6 +476,8 @@ class Engine:
         theta = np.empty((n, self.contact.n_meshes))
         cos, sin = self._buffer("cos", (n, ns)), self._buffer("sin", (n, ns))
         torque = self._torque_at(k, n)
+        if self.unit.varies_load:           # the load the run holds: the command times the run's factor
+            torque = torque * self.unit.load_factor(k, n)
         if self.controlled:    # the rigid motion under the speed loop; the actual load torque (fluctuation, terms)
             speed, accel = self.drive.samples(k, n, phi, theta, cos, sin, load_torque=torque)
             torque = self.drive.load_torque
@@ -456,6 +501,8 @@ class Engine:
                 self.chain.start_filters_steady(mus, y[:, self.n_ideal:self.n_published])
         if self.n_encoder_rows:
             self._twist = self._buffer("twist", (n, self.n_encoder_rows))
+        if self.runout is not None:
+            self._runout = self.runout.values(cos, sin, self._buffer("runout", (n, len(self.runout.rows))))
         self._dynamics(u, cols, speed, theta, data)
         self._drive_channels(data, phi, speed)
         data[:, 0] = (k + np.arange(n)) * self.dt

@@ -13,7 +13,11 @@ for the driven gear). The window is a Hann pulse 1.5 tooth pitches wide. Its amp
 with F0 the mean mesh force of the load torque. Defect pulses enter delta only (no damping path).
 
 Only the input groups in use are built (`active_columns`): unbalance of the bodies that have one, delta/ddelta when
-some mesh has a displacement excitation, torque and acceleration always.
+some mesh has a displacement excitation, torque and acceleration always, and a misaligned coupling's loads (the
+`coupling` group: `gear_rig.model.coupling_misalignment.coupling_loads` at the coupling shaft's angle, carrying the
+input torque the load takes, |r_load| x load torque x direction).
+An instance's residual unbalance (gear_rig/model/variability/unbalance.py) adds to the bodies' unbalance as an added
+unbalance does.
 """
 
 from __future__ import annotations
@@ -35,7 +39,8 @@ LOAD_FACTOR = {"crack": 1.0, "chip": 0.5}
 class InputBuilder:
     """Builds the active columns of u for blocks of samples into a preallocated buffer."""
 
-    def __init__(self, model, faults: Faults, contact_meshes=(), extra_eccentricity=None):
+    def __init__(self, model, faults: Faults, contact_meshes=(), extra_eccentricity=None, residual_unbalance=(),
+                 coupling=None):
         cfg = model.config
         self.shafts = [s.name for s in cfg.shafts]
         bodies = cfg.rigid_bodies
@@ -45,6 +50,10 @@ class InputBuilder:
         names = [b.name for b in bodies]
         for f in faults.added_unbalance:
             ue[names.index(f.body)] += f.unbalance_g_mm * 1e-6 * np.exp(1j * math.radians(f.phase_deg))
+        for r in residual_unbalance:
+            ue[names.index(r.body)] += r.unbalance_kg_m * np.exp(1j * r.phase_rad)
+        # coupling: (shaft index, Misalignment, input torque per N m of load torque) of the misaligned coupling
+        self.coupling = coupling if coupling is not None and not coupling[1].is_zero else None
         self.ue = ue
         self.active = np.flatnonzero(ue != 0)         # bodies with an unbalance (the others' force is zero)
         self.active_shaft = self.body_shaft[self.active]
@@ -110,6 +119,9 @@ class InputBuilder:
                            for k, m in enumerate(self.meshes)])      # loaded TE per N m of load torque
         kernels.unbalance_and_mesh_inputs(speed, accel, cos, sin, torque_n_m, direction, *self.k_body, *self.k_mesh,
                                           loaded, *self.k_ecc, phi, self._delta_any, out)
+        if self.coupling is not None:
+            j = 2 * len(self.active) + (2 * self.nm if self._delta_any else 0) + 2
+            self._coupling_loads(cos, sin, torque_n_m, direction, out, j)
         if self.defects:
             j = 2 * len(self.active)
             delta = out[:, j:j + self.nm]
@@ -126,7 +138,18 @@ class InputBuilder:
             cols += [np.arange(layout.n_inputs)[layout.slices["delta"]],
                      np.arange(layout.n_inputs)[layout.slices["ddelta"]]]
         cols += [np.array([layout.slices["torque"].start, layout.slices["accel"].start])]
+        if self.coupling is not None and layout.slices["coupling"].stop > layout.slices["coupling"].start:
+            cols += [np.arange(layout.n_inputs)[layout.slices["coupling"]][:4]]
         return np.concatenate(cols).astype(np.intp)
+
+    def _coupling_loads(self, cos, sin, torque_n_m, direction, out, j) -> None:
+        """The misaligned coupling's four load columns into out[:, j:j + 4] (if the layout has them: `j + 4` fits)."""
+        if self.coupling is None or out.shape[1] < j + 4:
+            return
+        from gear_rig.model.coupling_misalignment import coupling_loads
+        shaft, misalignment, per_load = self.coupling
+        out[:, j:j + 4] = coupling_loads(misalignment, cos[:, shaft], sin[:, shaft],
+                                         per_load * np.asarray(torque_n_m) * direction)
 
     def build(self, speed: np.ndarray, accel: np.ndarray, phi: np.ndarray, torque_n_m, direction: np.ndarray,
               out: np.ndarray, cols: np.ndarray | None = None) -> np.ndarray:
@@ -166,6 +189,8 @@ class InputBuilder:
         out[:, j + 1] = accel
         if full:
             out[:, j + 2:] = 0.0            # mesh_force: the contact kernel's feedback, not an input signal
+        elif self.coupling is not None:
+            self._coupling_loads(c, s, torque_n_m, direction, out, j + 2)
         return out
 
     def _mesh_inputs(self, speed, phi, c, s, torque_n_m, delta, ddot, n) -> None:

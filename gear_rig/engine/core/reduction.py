@@ -14,6 +14,8 @@ Inputs u (columns of `ReducedModel.B`, physical loads f = B u on the DOFs), name
   mesh_force  dF_k per mesh (N): the tooth force minus what the linear mesh spring and damper already apply
               (the contact feedback of gear_rig.engine.mesh.kernels.contact_scan); the load on the structure is
               -a_k dF_k
+  coupling    fx, fy (N), mx, my (N m) on each misaligned coupling's shaft node (gear_rig.model.coupling_misalignment;
+              only in a rig whose coupling is misaligned: the group is empty otherwise)
 Which groups a run uses changes with the rig and the faults; a block only carries the columns in use.
 
 Basis (rigid-body rotation prescribed: the torsional rigid mode is not a coordinate): the retained elastic
@@ -47,7 +49,7 @@ from gear_rig.model.assembly import Model, rigid_body_threshold_rad2_s2
 from gear_rig.model.excitation import load_shaft, mesh_input_matrices
 
 _CORRECTION_REL_TOL = 1e-8
-INPUT_GROUPS = ("unbalance", "delta", "ddelta", "torque", "accel", "bearing", "mesh_force")
+INPUT_GROUPS = ("unbalance", "delta", "ddelta", "torque", "accel", "bearing", "mesh_force", "coupling")
 
 
 @dataclass(frozen=True)
@@ -63,9 +65,9 @@ class OutputRow:
 class InputLayout:
     """Column slices of the named input groups (INPUT_GROUPS) of a model with nb rigid bodies and nm meshes."""
 
-    def __init__(self, n_bodies: int, n_meshes: int, n_defect_bearings: int = 0):
+    def __init__(self, n_bodies: int, n_meshes: int, n_defect_bearings: int = 0, n_couplings: int = 0):
         sizes = {"unbalance": 2 * n_bodies, "delta": n_meshes, "ddelta": n_meshes, "torque": 1, "accel": 1,
-                 "bearing": 2 * n_defect_bearings, "mesh_force": n_meshes}
+                 "bearing": 2 * n_defect_bearings, "mesh_force": n_meshes, "coupling": 4 * n_couplings}
         self.slices, start = {}, 0
         for name in INPUT_GROUPS:
             self.slices[name] = slice(start, start + sizes[name])
@@ -133,7 +135,8 @@ class ReducedModel:
     only: the engine rebuilds the reduction when that set changes)."""
 
     def __init__(self, model: Model, cutoff_hz: float, outputs: list[OutputRow], motor_node: int = 0,
-                 load_node: int | None = None, defect_bearings: tuple[str, ...] = ()):
+                 load_node: int | None = None, defect_bearings: tuple[str, ...] = (),
+                 couplings: tuple[tuple[str, int], ...] = ()):
         self.model = model
         n, cfg = model.n_dof, model.config
         w2, phi = scipy.linalg.eigh(model.K, model.M)
@@ -150,7 +153,8 @@ class ReducedModel:
         nb, nm = len(bodies), len(model.train.meshes)
         self.n_bodies, self.n_meshes = nb, nm
         self.defect_bearings = tuple(defect_bearings)
-        self.layout = lay = InputLayout(nb, nm, len(self.defect_bearings))
+        self.couplings = tuple(couplings)
+        self.layout = lay = InputLayout(nb, nm, len(self.defect_bearings), len(self.couplings))
         B = np.zeros((n, lay.n_inputs))
         ub = lay.slices["unbalance"].start
         for i, b in enumerate(bodies):
@@ -163,6 +167,11 @@ class ReducedModel:
         for i, name in enumerate(self.defect_bearings):
             S, H = model.bearing_point_matrix(name)
             B[:, bc + 2 * i:bc + 2 * i + 2] = (S[:2] - H[:2]).T
+        cc = lay.slices["coupling"].start
+        for i, (shaft, node) in enumerate(self.couplings):     # x, y, theta_x, theta_y of the coupling node
+            d = model.dofs.node_dofs(shaft, node)
+            for j, dof in enumerate((d[0], d[1], d[3], d[4])):
+                B[dof, cc + 4 * i + j] = 1.0
         ratio = model.train.speed_ratio
         s_load = load_shaft(model)
         in_dof, load_dof = torque_dofs(model, motor_node, load_node)
@@ -317,12 +326,14 @@ class DiscreteSystem:
 
 def relayout_inputs(u: np.ndarray, new, old) -> np.ndarray:
     """An input vector in the layout of reduction `new` re-expressed in that of `old` (the groups are the same
-    but for the defect bearings' columns, matched by bearing name; a bearing `old` lacks has no force yet)."""
-    if new.defect_bearings == old.defect_bearings:
+    but for the defect bearings' columns, matched by bearing name, and the couplings' (a coupling `old` lacks has
+    no load yet); a bearing `old` lacks has no force yet)."""
+    if new.defect_bearings == old.defect_bearings and new.couplings == old.couplings:
         return u
     out = np.zeros(old.n_inputs)
     for group, sl in old.layout.slices.items():
-        if group != "bearing":
+        if group != "bearing" and (sl.stop - sl.start) == (new.layout.slices[group].stop
+                                                             - new.layout.slices[group].start):
             out[sl] = u[new.layout.slices[group]]
     b_new, b_old = new.layout.slices["bearing"].start, old.layout.slices["bearing"].start
     for i, name in enumerate(old.defect_bearings):

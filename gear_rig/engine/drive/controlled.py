@@ -131,11 +131,13 @@ class ControlledDrive:
     """The `kind: motor` drive with the interface of `gear_rig.engine.drive.ideal.Drive` (speed, acceleration, wrapped
     shaft angles and mesh phases per sample), plus the motor and load torques of the last block (`motor_torque`,
     `load_torque`, N m). inertia_kg_m2: J at the input shaft; load_ratio: the load shaft's speed ratio; load_shaft:
-    its index among `ratios`."""
+    its index among `ratios`; speed_rad_s: the speed at the first sample; command_rad_s: the speed command then (None:
+    speed_rad_s; the set point is the command times `setpoint_factor` when that is set)."""
 
     def __init__(self, drive_cfg, ratios, sample_rate_hz: float, inertia_kg_m2: float, load_ratio: float,
                  load_shaft: int, speed_rad_s: float = 0.0, load_torque_n_m: float = 0.0, direction: float = 1.0,
-                 seed=0, phase_rates=(), phase_periods=(), phase_offsets=(), input_shaft: int = 0):
+                 seed=0, phase_rates=(), phase_periods=(), phase_offsets=(), input_shaft: int = 0,
+                 command_rad_s: float | None = None):
         ctl = drive_cfg.controller
         if ctl.encoder is not None:
             raise ConfigError(f"drive.controller.encoder {ctl.encoder!r}: the engine's speed loop reads the motor "
@@ -171,14 +173,16 @@ class ControlledDrive:
         self.theta0 = np.mod(np.asarray(phase_offsets, dtype=float), self.phase_periods) if len(phase_rates) \
             else np.zeros(0)
         self.st = np.array([float(speed_rad_s), 0.0, math.copysign(1.0, speed_rad_s) if speed_rad_s else self.dir0])
-        self.command = float(speed_rad_s)
-        self._cmd = (0, float(speed_rad_s), float(speed_rad_s), 0)      # (k0, from, to, samples)
+        command = float(speed_rad_s if command_rad_s is None else command_rad_s)   # the set point's command
+        self.command = command
+        self._cmd = (0, command, command, 0)      # (k0, from, to, samples)
         self.index = 0
         self.motor_torque = np.zeros(0)
         self.load_torque = np.zeros(0)
         self.direction = np.zeros(0)
         self._last_acc = 0.0
         self._trig = np.full((len(self.ratios), 3), np.nan)
+        self.setpoint_factor = None     # callable(start, n) -> the set point over the command per sample, or None
 
     # -- commands -----------------------------------------------------------------------------------------------
     def command_at(self, index: int) -> float:
@@ -220,6 +224,8 @@ class ControlledDrive:
             cmd = a + (b - a) * np.clip((np.arange(start, start + n) - k0) / m, 0.0, 1.0)
         else:
             cmd = np.full(n, self._cmd[2])
+        if self.setpoint_factor is not None:     # the set point the run holds (gear_rig/engine/core/unit.py)
+            cmd = cmd * self.setpoint_factor(start, n)
         load_cmd = np.zeros(n) if load_torque is None else np.ascontiguousarray(load_torque, dtype=float)
         fluct = self.noise.samples(n) if self.noise is not None else np.zeros(n)
         w, acc, tm, tl, dirs = (np.empty(n) for _ in range(5))

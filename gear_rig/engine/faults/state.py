@@ -1,6 +1,7 @@
 """Fault state of the rig: tooth damage (root crack, chip, spall) sized physically, added unbalance, bearing
-stiffness loss (distributed wear) and localized bearing defects (spalls on a race or element, a worn cage
-pocket: gear_rig/engine/faults/bearing.py, docs/bearing-defects.md), validated and bounded.
+stiffness loss (distributed wear), localized bearing defects (spalls on a race or element, a worn cage
+pocket: gear_rig/engine/faults/bearing.py, docs/bearing-defects.md) and a misaligned drive coupling
+(gear_rig/engine/faults/coupling.py), validated and bounded.
 
 Tooth damage on a contact mesh (gear_rig/engine/mesh/contact.py) is geometry, acting only while the tooth is in
 contact (gear_rig.model.gears.stiffness):
@@ -29,6 +30,7 @@ from dataclasses import asdict, dataclass, replace
 
 from gear_rig.engine.faults.bearing import parse_bearing_defects, validate_bearing_defects
 from gear_rig.engine.faults.checks import entries, number, required, short, unique
+from gear_rig.engine.faults.coupling import parse_coupling_misalignment
 from gear_rig.errors import ConfigError
 
 TOOTH_DEFECT_KINDS = ("crack", "chip", "spall")
@@ -74,13 +76,15 @@ class Faults:
     added_unbalance: tuple[AddedUnbalance, ...] = ()
     bearing_stiffness_loss: tuple[BearingStiffnessLoss, ...] = ()
     bearing_defects: tuple = ()          # gear_rig.engine.faults.bearing.BearingDefect (localized spalls)
+    coupling_misalignment: tuple = ()    # gear_rig.engine.faults.coupling.CouplingMisalignment
 
     @classmethod
     def from_dict(cls, d: dict | None, path: str = "faults") -> Faults:
         d = d or {}
         if not isinstance(d, dict):
             raise ConfigError(f"{path} must be a mapping, got {type(d).__name__}")
-        extra = set(d) - {"tooth_defects", "added_unbalance", "bearing_stiffness_loss", "bearing_defects"}
+        extra = set(d) - {"tooth_defects", "added_unbalance", "bearing_stiffness_loss", "bearing_defects",
+                          "coupling_misalignment"}
         if extra:
             raise ConfigError(f"{path} has unknown key(s) {short(sorted(map(str, extra)))}")
         teeth = []
@@ -126,13 +130,17 @@ class Faults:
             brg.append(BearingStiffnessLoss(str(required(b, "bearing", p)),
                                             number(required(b, "fraction", p), f"{p}.fraction", 0.0, 0.99)))
         unique(brg, lambda e: e.bearing, f"{path}.bearing_stiffness_loss", "stiffness loss")
-        return cls(tuple(teeth), tuple(unb), tuple(brg), parse_bearing_defects(d, path))
+        return cls(tuple(teeth), tuple(unb), tuple(brg), parse_bearing_defects(d, path),
+                   parse_coupling_misalignment(d, path))
 
     def to_dict(self) -> dict:
-        return {"tooth_defects": [asdict(t) for t in self.tooth_defects],
-                "added_unbalance": [asdict(u) for u in self.added_unbalance],
-                "bearing_stiffness_loss": [asdict(b) for b in self.bearing_stiffness_loss],
-                "bearing_defects": [b.to_dict() for b in self.bearing_defects]}
+        out = {"tooth_defects": [asdict(t) for t in self.tooth_defects],
+               "added_unbalance": [asdict(u) for u in self.added_unbalance],
+               "bearing_stiffness_loss": [asdict(b) for b in self.bearing_stiffness_loss],
+               "bearing_defects": [b.to_dict() for b in self.bearing_defects]}
+        if self.coupling_misalignment:      # (only when set: labels of other faults keep their earlier form)
+            out["coupling_misalignment"] = [c.to_dict() for c in self.coupling_misalignment]
+        return out
 
     def resolved(self, model) -> Faults:
         """The same faults with every tooth defect's physical size and width filled in (from its severity where

@@ -61,6 +61,7 @@ class MeshContact:
         self._work_obs = np.zeros(2 * nm)
         self._work_kl, self._work_el = np.zeros((nm, kernels.MAX_PAIRS)), np.zeros((nm, kernels.MAX_PAIRS))
         self._work_npair = np.zeros(nm, dtype=np.int64)
+        self._conditions = None          # (stiffness factor, damping factor, backlash change m) per contact mesh
         self.phase_rates = [t.phase_rate for t in self.tables]
         self.phase_periods = [float(t.period) for t in self.tables]
         self.phase_offsets = [t.phase_offset for t in self.tables]
@@ -83,6 +84,33 @@ class MeshContact:
             raise ValueError("a fault change must not change which meshes have a contact model")
         self.tables = tables
         self._arrays = stack_tables(tables)
+        if self._conditions is not None:
+            self.set_conditions(*self._conditions)
+
+    def set_conditions(self, stiffness_factor, damping_factor, backlash_change_m) -> None:
+        """The day's mesh conditions (gear_rig/engine/mesh/conditions.py): each contact mesh's tooth-pair stiffness
+        times stiffness_factor[j], its tooth damper times damping_factor[j], its backlash plus backlash_change_m[j]
+        (from the tables' values; the linear model's k_m and c_m stay, the contact feedback carries the difference).
+        A constant-stiffness contact mesh (one virtual pair of stiffness k_m) keeps its stiffness. Kept for the tables
+        a fault change builds."""
+        if not self.tables:
+            return
+        sf = np.asarray(stiffness_factor, dtype=float)
+        df = np.asarray(damping_factor, dtype=float)
+        db = np.asarray(backlash_change_m, dtype=float)
+        self._conditions = (sf, df, db)
+        a = self._arrays
+        if "ktab_base" not in a:
+            a["ktab_base"] = a["ktab"].copy()
+            rows = np.zeros(len(a["ktab"]), dtype=np.intp)
+            for j, t in enumerate(self.tables):
+                if t.model == 1:
+                    rows[a["kofs"][j]:a["kofs"][j] + len(t.k_tables)] = j
+            a["ktab_mesh"] = rows
+        np.multiply(a["ktab_base"], sf[a["ktab_mesh"]][:, None], out=a["ktab"])
+        for j, t in enumerate(self.tables):
+            a["mesh_f"][j, 5] = df[j]
+            a["mesh_f"][j, 2] = max(0.0, t.backlash_m + db[j])
 
     def delta_views(self, u: np.ndarray, cols: np.ndarray, layout) -> tuple[np.ndarray, np.ndarray]:
         """delta and delta_dot [n, contact meshes] from the active input columns (zeros if not active)."""
@@ -120,16 +148,19 @@ class MeshContact:
             p0 = exc[t.mesh].force_per_load_torque_per_m * torque_n_m / t.stiffness_n_per_m
             zero = dict(v1=np.zeros_like(t.v1), v2=np.zeros_like(t.v2), e1=np.zeros_like(t.e1),
                         e2=np.zeros_like(t.e2))
+            scale = 1.0 if self._conditions is None else float(self._conditions[0][j])   # the day's stiffness
             if shaft == self._driving_shaft[j]:
                 own = MeshTables(**{**t.__dict__, **zero, "v1": t.v1, "e1": t.e1})
                 k, e = own.pair_values(phase)
+                k = k * scale if scale != 1.0 else k
                 f[:, fb_cols[j]] += (k.sum(axis=1) - t.stiffness_n_per_m) * p0 - (k * e).sum(axis=1)
             if shaft == self._driven_shaft[j]:
                 own = MeshTables(**{**t.__dict__, **zero, "v2": t.v2, "e2": t.e2})
                 k, e = own.pair_values(phase)
+                k = k * scale if scale != 1.0 else k
                 f[:, fb_cols[j]] -= (k * e).sum(axis=1)
                 if t.v2.any():
-                    ideal = MeshTables(**{**t.__dict__, **zero}).pair_values(phase)[0].sum(axis=1)
+                    ideal = scale * MeshTables(**{**t.__dict__, **zero}).pair_values(phase)[0].sum(axis=1)
                     f[:, fb_cols[j]] += (k.sum(axis=1) - ideal) * p0
 
     def scan(self, sys, parts, W, P, theta, delta, ddelta, z, dF, active, X, dFout, Fout, stats) -> None:

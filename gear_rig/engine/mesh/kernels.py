@@ -86,8 +86,8 @@ def contact_scan(lam_re, lam_im, W, P, cobs, dfb, gfb, theta, delta, ddelta, mes
     """The scan with the implicit mesh-contact feedback (module docstring).
 
     mesh_f[m] = (k_m N/m, c_m N s/m, backlash m (inf = no back flank), damper engagement rho (state: K_A / k_m of
-    the last sample, so the damper engages one sample after the teeth touch), next rho) ; mesh_i[m] = (model,
-    contact_loss)
+    the last sample, so the damper engages one sample after the teeth touch), next rho, damping factor: the tooth
+    damper is c_m x this factor x rho, 1 = the linear mesh's damper) ; mesh_i[m] = (model, contact_loss)
     with model 0 = constant stiffness k_m (one virtual pair, no errors), 1 = tooth-pair tables. eps_q[m] =
     (epsilon_gamma, grid points per pitch Q, index of the last grid point). z, dF (last sample's solution, the
     first guess), active (bit masks) are updated in place. dFout[k, m] = dF, Fout[k, m] = tooth force (N).
@@ -146,8 +146,8 @@ def contact_scan(lam_re, lam_im, W, P, cobs, dfb, gfb, theta, delta, ddelta, mes
                 active[m] = mask
                 p0 = p - dfb[2 * m, m] * dF[m]          # deflection and rate without this mesh's own feedback
                 pd0 = pd - dfb[2 * m + 1, m] * dF[m]
-                dF[m], ka = _solve_mesh(mask, npair[m], kl[m], el[m], km, mesh_f[m, 1], back, mesh_f[m, 3], p0,
-                                        pd0, dfb[2 * m, m], dfb[2 * m + 1, m])
+                dF[m], ka = _solve_mesh(mask, npair[m], kl[m], el[m], km, mesh_f[m, 1], back,
+                                        mesh_f[m, 3] * mesh_f[m, 5], p0, pd0, dfb[2 * m, m], dfb[2 * m + 1, m])
             if not changed:
                 converged = True
                 break
@@ -196,7 +196,7 @@ def contact_scan(lam_re, lam_im, W, P, cobs, dfb, gfb, theta, delta, ddelta, mes
                     f += kl[m, ip] * (p - el[m, ip])
                 elif mask & (1 << (ip + MAX_PAIRS)):
                     f += kl[m, ip] * (p - el[m, ip] + mesh_f[m, 2])
-            Fout[k, m] = f + mesh_f[m, 1] * mesh_f[m, 3] * pd
+            Fout[k, m] = f + mesh_f[m, 1] * (mesh_f[m, 3] * mesh_f[m, 5]) * pd
         for m in range(nm):
             mesh_f[m, 3] = mesh_f[m, 4]
         wk = W[k]

@@ -93,7 +93,7 @@ def stack_tables(tables: list[MeshTables]) -> dict:
     """The kernel's concatenated arrays for a list of meshes."""
     nm = len(tables)
     gmax = max([t.grid_points for t in tables] + [2])
-    mesh_f = np.zeros((nm, 5))
+    mesh_f = np.zeros((nm, 6))
     mesh_i = np.zeros((nm, 2), dtype=np.int64)
     eps_q = np.zeros((nm, 3))
     hunt = np.ones(nm, dtype=np.int64)
@@ -102,7 +102,7 @@ def stack_tables(tables: list[MeshTables]) -> dict:
     t1, t2, v1, v2, kt, e1, e2 = [], [], [], [], [], [], []
     counts = dict.fromkeys(ofs, 0)
     for m, t in enumerate(tables):
-        mesh_f[m, :5] = (t.stiffness_n_per_m, t.damping_n_s_per_m, t.backlash_m, 1.0, 1.0)
+        mesh_f[m, :6] = (t.stiffness_n_per_m, t.damping_n_s_per_m, t.backlash_m, 1.0, 1.0, 1.0)
         mesh_i[m] = (t.model, int(t.contact_loss))
         for name in ofs:
             ofs[name][m] = counts[name]
