@@ -4,7 +4,7 @@
 # The node refuses a parameter it does not have, so give this file to the sim node only.
 /**:
   ros__parameters:
-    config: ""                   # rig YAML; empty = the installed three-shaft rig
+    config: ""                   # rig YAML; empty = the installed CM gearbox (config/cm_rig.yaml)
     scenario: ""                 # scenario YAML (timetable of speed/torque/fault changes); empty = none
     duration_s: 0.0              # stop after this much simulated time; 0 = until shut down
     sample_rate_hz: 50000.0
@@ -13,6 +13,7 @@
     realtime: true               # false: as fast as possible, publishing /clock
     seed: 0
     instance_seed: 0
+    start_transient: false       # true: start from rest (the start transient) instead of the steady state
     initial_speed_rad_s: 0.0
     initial_torque_n_m: 0.0
     max_mode_frequency_hz: 0.0   # 0 = automatic

@@ -1,4 +1,9 @@
-"""Where the installed data lives: the built-in rig configurations."""
+"""Where the installed data lives: the built-in rig configurations.
+
+Two built-in rigs (docs/variability.md, "Which rig"): the condition-monitoring gearbox (`cm_rig.yaml`: hunting-tooth
+gear sets, a motor drive, the variability of a real unit) is the default of the virtual rig (`gear-rig sim`,
+`simulate`, `dataset`, the monitor node, the demo); the seed paper's rig (`three_shaft_rig.yaml`) is the default of
+the rotordynamics analyses (`modal`, `campbell`, `response` and the paper's studies), which reproduce the paper."""
 
 from __future__ import annotations
 
@@ -6,7 +11,9 @@ import os
 import sys
 from pathlib import Path
 
-DEFAULT_RIG = "three_shaft_rig.yaml"
+CM_RIG = "cm_rig.yaml"
+PAPER_RIG = "three_shaft_rig.yaml"
+DEFAULT_RIG = CM_RIG
 
 
 def config_dirs() -> list[Path]:

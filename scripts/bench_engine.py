@@ -6,6 +6,9 @@ same run:
   resonance ("grounded"; the column cost/gnd is each case's cost relative to it),
 - config/motor_rig.yaml (drive kind motor: the speed loop, ripple, load fluctuation, two encoders) against the
   default rig's ideal drive (issue 12),
+- config/cm_rig.yaml, the runs' built-in rig since issue 21 (motor drive, hunting teeth, a unit's variability:
+  unbalance, coupling misalignment, probe runout, bearing clearances, oil temperature, set points), against the
+  paper rig's "steady, contact" case, the default before issue 21: their ratio is printed per rate,
 - the same engine with the seed's linear meshes (mesh_physics='linear': the engine before the mesh physics, in its
   new kernels),
 - scipy.signal.lsim on the full unreduced model over a short span (what a naive time integration costs),
@@ -166,6 +169,7 @@ def main() -> None:
     model = assemble(cfg)
     grounded = assemble(rigid_housing(cfg))
     motor = assemble(load_config(Path(__file__).resolve().parent.parent / "config" / "motor_rig.yaml"))
+    cm = assemble(load_config(Path(__file__).resolve().parent.parent / "config" / "cm_rig.yaml"))
     base = bench_lsim(model, 3000 * RPM, args.repeat)
     print(f"baseline: scipy.signal.lsim, full model ({2 * model.n_dof} states), 50 kHz: RTF {base:8.3f}")
     print(f"{'fs kHz':>7} {'case':>20} {'modes':>5} {'states':>6} {'chans':>5} {'RTF':>7} {'x lsim':>7} "
@@ -175,16 +179,22 @@ def main() -> None:
              ("steady, contact", model, False, "rig", None, None),
              ("+2 bearing defects", model, False, "rig", None, BEARING_DEFECTS),
              ("motor drive, 2 enc.", motor, False, "rig", None, None),
+             ("CM gearbox (default)", cm, False, "rig", None, None),
              ("0-6000 rpm, contact", model, True, "rig", None, None))
     for fs in [1e3 * r for r in args.rates]:
         grounded_rtf = None
+        rtfs = {}
         for label, m, ramp, physics, sensors, faults in cases:
             rtf, stages, eng = bench_engine(m, fs, args.seconds, args.repeat, ramp, physics, sensors, faults)
             grounded_rtf = grounded_rtf or rtf
+            rtfs[label] = rtf
             st = "  ".join(f"{k} {v:5.1f}" for k, v in stages.items())
             extra = f"  ({eng._cache.built} speed-grid systems)" if ramp else ""
             print(f"{fs / 1e3:7.0f} {label:>20} {eng.n_modes:5d} {eng._sys.n_states:6d} {len(eng.channels):5d} "
                   f"{rtf:7.1f} {rtf / base:7.0f} {grounded_rtf / rtf:8.2f}   {st}{extra}")
+        print(f"{fs / 1e3:7.0f} kHz: CM gearbox (the default since issue 21) costs "
+              f"{rtfs['steady, contact'] / rtfs['CM gearbox (default)']:.2f} x the paper rig's steady contact run "
+              f"(the default before it), measured in this run")
     slow = _python(NO_NUMBA, {"GEAR_RIG_NO_NUMBA": "1"})
     print(f"without numba (plain Python kernels), 20 kHz steady contact: RTF {slow:.3f}")
     warm, cold = cold_starts(args.repeat)

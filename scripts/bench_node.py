@@ -155,7 +155,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="sample rates (Hz)")
     ap.add_argument("--block-duration", type=float, default=0.01, help="block_duration_s (default 0.01)")
     ap.add_argument("--typed-rate", type=float, default=50.0, help="typed_rate_hz (default 50)")
-    ap.add_argument("--config", default="", help="rig YAML (default: the three-shaft rig)")
+    ap.add_argument("--config", default="", help="rig YAML (default: the node's, the CM gearbox)")
     ap.add_argument("--record", metavar="DIR", default="",
                     help="also run each rate while recording to DIR/bench_<rate>.mcap (recording overhead)")
     ap.add_argument("--json", action="store_true", help="print one JSON list instead of a table")

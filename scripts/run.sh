@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The main job: set up .venv, run the virtual rig (ROS 2 node `sim`, the built-in three-shaft rig) in real
+# The main job: set up .venv, run the virtual rig (ROS 2 node `sim`, the built-in CM gearbox) in real
 # time for a 12 s scripted session (config/scenarios/demo.yaml: run-up, load step, a cracked tooth, run-up),
 # record everything it publishes to out/run.mcap, then draw the report of that recording to out/report/.
 # DDS runs inside a loopback-only network namespace. Extra arguments go to the node, e.g.

@@ -86,7 +86,7 @@ BAD = [
     (lambda t: with_design(faults=[{"kind": "tooth_crack", "target": "gear9", "sizes": [0.1]}]),
      r"design.faults\[0\].target 'gear9' is not a gear"),
     (lambda t: with_design(faults=[{"kind": "tooth_chip", "target": "gear1", "tooth": 99, "sizes": [0.1]}]),
-     r"tooth must be < 23"),
+     r"tooth must be < 22"),
     (lambda t: with_design(faults=[{"kind": "unbalance", "target": "gear1", "tooth": 1, "sizes": [1.0]}]),
      r"design.faults\[0\].tooth is not a known key"),
     (lambda t: spec_dict(channels=["tacho", "nope.x"]), r"channels \['nope.x'\] are not channels"),

@@ -53,7 +53,7 @@ def test_npz_and_mcap_hold_the_same_run(runs):
     assert "mesh12.force" in a.channel_names and a.channel_units[a.channel_names.index("mesh12.force")] == "N"
     assert a.sample_rate_hz == b.sample_rate_hz == 5000.0
     assert not b.gaps and not b.truncated
-    assert a.config_yaml == b.config_yaml and "three_shaft_rig" in b.config_yaml
+    assert a.config_yaml == b.config_yaml and "name: cm_rig" in b.config_yaml     # the built-in CM gearbox
     params = json.loads(b.metadata["parameters_json"])
     assert params["sample_rate_hz"] == 5000.0 and params["seed"] == 11 and b.metadata["seed"] == "11"
     assert params["version"] == b.metadata["version"]
@@ -66,7 +66,9 @@ def test_npz_and_mcap_hold_the_same_run(runs):
         assert run.fault_timeline[1][1]["faults"]["tooth_defects"][0]["gear"] == "gear1"
         assert run.fault_timeline[1][1]["sample_index"] == 5000
     speed = a.samples[:, a.channel_names.index("shaft1.speed")]
-    np.testing.assert_allclose(speed, 3000 * np.pi / 30)  # a t = 0 scenario speed is the initial state
+    # a t = 0 scenario speed is the initial state: the motor drive holds it from the first sample, within the run's
+    # set-point offset and the speed loop's response to the load fluctuation (docs/variability.md)
+    np.testing.assert_allclose(speed, 3000 * np.pi / 30, rtol=0.01)
 
 
 def test_ramp_commands_are_logged_where_they_change(tmp_path):
@@ -89,10 +91,18 @@ def test_seed_determinism(runs):
     a, b, c = (np.load(d / n)["data"] for n in ("a.npz", "b.npz", "c.npz"))
     assert np.array_equal(a, b)
     assert not np.array_equal(a, c)
-    # only the noisy sensor channels differ between seeds; the model outputs do not
+    # the seed is the run's day on the CM gearbox: the mechanics differ too (docs/variability.md) ...
     names = list(np.load(d / "a.npz")["names"])
     k = names.index("mesh12.force")
-    assert np.array_equal(a[:, k], c[:, k])
+    assert not np.array_equal(a[:, k], c[:, k])
+    # ... while on the paper's rig (no variability, an ideal drive) only the noisy sensor channels differ
+    paper = REPO / "config" / "three_shaft_rig.yaml"
+    for name, seed in (("p11.npz", "11"), ("p12.npz", "12")):
+        gear_rig("simulate", paper, "--duration", "0.3", "--sample-rate", FS, "--out", d / name, "--seed", seed,
+                 "--speed-rpm", "3000", "--torque", "100")
+    p, q = (np.load(d / n)["data"] for n in ("p11.npz", "p12.npz"))
+    k = list(np.load(d / "p11.npz")["names"]).index("mesh12.force")
+    assert np.array_equal(p[:, k], q[:, k]) and not np.array_equal(p, q)
 
 
 def test_mcap_opens_in_rosbags(runs):
@@ -123,7 +133,8 @@ def test_mcap_opens_in_rosbags(runs):
 
 def test_report_writes_pngs(runs, tmp_path):
     proc = gear_rig("report", runs["a.mcap"], "--plot", tmp_path / "mcap")
-    assert "mesh12 mesh (23 teeth on shaft1): 1150.00 Hz" in proc.stdout
+    assert "mesh12 mesh (22 teeth on shaft1): 11" in proc.stdout      # 1100 Hz within the set point's offset
+    assert "mesh12 teeth 22:47: hunting tooth" in proc.stdout
     assert "fault change at 1 s" in proc.stdout
     for name in ("waveforms", "spectra", "orbits"):
         assert (tmp_path / "mcap" / f"{name}.png").stat().st_size > 20_000

@@ -1,4 +1,5 @@
-# The main job of scripts/run.sh (README, "Two commands"): a 12 s test-rig session on the built-in three-shaft rig.
+# The main job of scripts/run.sh (README, "Two commands"): a 12 s test-rig session on the built-in CM gearbox
+# (config/cm_rig.yaml: motor drive under its speed loop, hunting-tooth gears, a real unit's variability).
 # Run-up to 3000 rpm under light load, load raised, a cracked tooth appears on gear1 (labelled on
 # /gear_rig/fault_state), then a run-up to 6000 rpm with the fault present.
 # Times in s (simulation time), speed in rpm of the input shaft (shaft1), torque in N m on the output shaft.

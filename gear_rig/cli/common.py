@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from gear_rig import limits
-from gear_rig.resources import default_config_path
+from gear_rig.resources import CM_RIG, PAPER_RIG, default_config_path
 
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 MAX_RPM = limits.MAX_SPEED_RAD_S / RPM_TO_RAD_S
@@ -33,16 +33,21 @@ FLOAT_RANGES: dict[str, tuple[float, float, bool]] = {
 INT_RANGES: dict[str, tuple[int, int]] = {"seed": (0, 2**63 - 1)}
 
 
-def add_config_argument(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("config", nargs="?", default=None,
-                        help="rig YAML file (default: the built-in three-shaft rig of the seed paper)")
+def add_config_argument(parser: argparse.ArgumentParser, rig: str = "paper") -> None:
+    """The optional rig file argument; `rig` names the built-in default: 'paper' (the seed paper's three-shaft rig,
+    for the analyses) or 'cm' (the condition-monitoring gearbox, for runs; gear_rig.resources)."""
+    text = ("the built-in three-shaft rig of the seed paper" if rig == "paper" else
+            "the built-in condition-monitoring gearbox, config/cm_rig.yaml")
+    parser.add_argument("config", nargs="?", default=None, help=f"rig YAML file (default: {text})")
+    parser.set_defaults(builtin_rig=PAPER_RIG if rig == "paper" else CM_RIG)
 
 
 def load_model(args: argparse.Namespace):
-    """Load and assemble the rig named by args.config (ConfigError propagates to main)."""
+    """Load and assemble the rig named by args.config, else the subcommand's built-in rig (ConfigError propagates
+    to main)."""
     from gear_rig.model.assembly import assemble
     from gear_rig.model.config_load import load_config
-    path = args.config or default_config_path()
+    path = args.config or default_config_path(getattr(args, "builtin_rig", PAPER_RIG))
     return assemble(load_config(path))
 
 

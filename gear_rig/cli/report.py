@@ -197,6 +197,12 @@ def _report(args) -> list:
         print(f"  {s} 1x: {f:.2f} Hz")
     for m, (s, z, f) in meshes.items():
         print(f"  {m} mesh ({z} teeth on {s}): {f:.2f} Hz" + (" at the mean speed" if varies else ""))
+    if cfg is not None:
+        from gear_rig.model.geartrain import tooth_pairing
+        for p in tooth_pairing(cfg):       # hunting tooth or not: whether a gear's fault stays in its own TSA
+            what = ("hunting tooth (every tooth meets every tooth)" if p.hunting else
+                    f"common factor {p.common_factor}: the same teeth meet again every {p.revolutions_a} turn(s)")
+            print(f"  {p.mesh} teeth {p.teeth_a}:{p.teeth_b}: {what}")
     print(f"faults at start: {start_faults}")
     for t, label in faults:
         print(f"  fault change at {t:g} s: {label}")

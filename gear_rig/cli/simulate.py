@@ -24,7 +24,7 @@ def register(sub) -> None:
     p = sub.add_parser("simulate", help="offline time-domain run (speed/torque scenario, faults) to .npz or .mcap",
                        description="Run the time-domain engine offline (as fast as it goes) and write every "
                                    "channel, the config and the command/fault timeline to .npz or .mcap.")
-    add_config_argument(p)
+    add_config_argument(p, rig="cm")
     p.add_argument("--scenario", metavar="FILE", help="scenario YAML (timetable of speed, torque, faults)")
     p.add_argument("--from", dest="from_run", metavar="RUN.mcap",
                    help="re-run a gear_rig recording sample for sample: its config, engine settings, seed and "
@@ -37,6 +37,9 @@ def register(sub) -> None:
     p.add_argument("--instance-seed", type=int, default=0,
                    help="which physical gearbox of the drawing: seeds the tooth errors (default 0), independent of "
                         "--seed")
+    p.add_argument("--start-transient", action="store_true",
+                   help="start from rest (the start transient) instead of the run's steady state "
+                        "(docs/variability.md, 'Clean starts')")
     p.add_argument("--block", type=positive_int, default=None,
                    help="samples per engine step (default 8192; with --from: the recording's)")
     p.add_argument("--block-duration", type=float, default=0.01,
@@ -87,7 +90,8 @@ def run_simulate(args) -> int:
     if args.instance_seed < 0:
         raise ConfigError(f"--instance-seed must be >= 0, got {args.instance_seed}")
     engine = Engine(model, EngineSettings(sample_rate_hz=fs, initial_speed_rad_s=speed0,
-                                          initial_torque_n_m=torque0, instance_seed=args.instance_seed),
+                                          initial_torque_n_m=torque0, instance_seed=args.instance_seed,
+                                          start_at_equilibrium=not args.start_transient),
                     seed=args.seed)
     n_total = round(args.duration * fs)
     if n_total < 1:
@@ -133,6 +137,7 @@ def _run_from_recording(args) -> int:
     clashing = [flag for flag, given in (("CONFIG", args.config), ("--scenario", args.scenario),
                                          ("--sample-rate", args.sample_rate != 50_000.0), ("--seed", args.seed),
                                          ("--instance-seed", args.instance_seed),
+                                         ("--start-transient", args.start_transient),
                                          ("--speed-rpm", args.speed_rpm), ("--torque", args.torque)) if given]
     if clashing:
         raise ConfigError(f"--from takes everything from the recording; drop {', '.join(clashing)}")

@@ -5,8 +5,8 @@ change: specs, the index and `gear-rig score` read the kind, target, size and un
 The engine's faults (gear_rig.engine.faults) are physical sizes: a root crack's depth as a fraction of the tooth
 thickness at the root, a chip's or spall's length along the profile in mm (on a contact mesh: geometry of the
 tooth, acting while it is in contact), added unbalance on a disk or gear in g mm, a bearing's stiffness loss
-(distributed wear) as a fraction in [0, 1), and a bearing's localized defect (outer, inner, ball, cage) by its
-width in mm.
+(distributed wear) as a fraction in [0, 1), a bearing's localized defect (outer, inner, ball, cage) by its
+width in mm, and the drive coupling's misalignment by its parallel offset in mm (docs/variability.md).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ HEALTHY = "healthy"
 
 @dataclass(frozen=True)
 class FaultKind:
-    """target: what the fault sits on ("gear", "body" = disk or gear, "bearing"); unit: of the size;
+    """target: what the fault sits on ("gear", "body" = disk or gear, "bearing", "coupling"); unit: of the size;
     size range [size_min, size_max] (size_max excluded when max_open); to_faults(target, size, tooth) -> the
     `Faults.from_dict` mapping; uses_tooth: whether a `tooth` number applies."""
 
@@ -75,6 +75,11 @@ FAULT_KINDS: dict[str, FaultKind] = {k.name: k for k in (
                             "docs/bearing-defects.md)")
       for kind, what in (("outer", "outer-race spall"), ("inner", "inner-race spall"),
                          ("ball", "rolling-element spall"), ("cage", "worn cage pocket"))),
+    FaultKind("misalignment", "coupling", "mm", 1e-3, 10.0,
+              lambda coupling, size, tooth: {"coupling_misalignment": [{"coupling": coupling,
+                                                                         "parallel_mm": float(size)}]},
+              description="parallel misalignment of the drive coupling (target motor), mm at the coupling centre "
+                          "(engine coupling_misalignment, parallel_mm: its 2x, docs/variability.md)"),
 )}
 
 
@@ -86,6 +91,8 @@ def target_names(config, target: str) -> list[str]:
         return [b.name for b in config.rigid_bodies]
     if target == "bearing":
         return [b.name for b in config.bearings]
+    if target == "coupling":
+        return ["motor"]
     raise ValueError(f"unknown fault target kind {target!r}")
 
 
@@ -94,5 +101,7 @@ def target_shaft(config, kind: str, target: str) -> str | None:
     if kind == HEALTHY or kind not in FAULT_KINDS:
         return None
     what = FAULT_KINDS[kind].target
+    if what == "coupling":
+        return config.drive.shaft if target == "motor" else None
     items = config.gears if what == "gear" else config.rigid_bodies if what == "body" else config.bearings
     return next((x.shaft for x in items if x.name == target), None)

@@ -3,7 +3,7 @@
 Layout (units in the key names; paths relative to the spec file; see docs/datasets.md):
 
     name: example
-    rigs: [builtin, my_rig.yaml]           # builtin: the installed three-shaft rig; files relative to the spec
+    rigs: [builtin, my_rig.yaml]           # builtin: the installed CM gearbox (cm_rig.yaml); files relative
     duration_s: 3.0
     sample_rate_hz: 10000.0
     channels: [tacho, acc_b1a.y]          # engine channel names; default: all ("time" is always first)

@@ -22,11 +22,13 @@ def warm(verbose: bool = True) -> float:
     from gear_rig.engine import Engine, EngineSettings
     from gear_rig.model.assembly import assemble
     from gear_rig.model.config_load import load_config
-    from gear_rig.resources import default_config_path
+    from gear_rig.resources import CM_RIG, PAPER_RIG, default_config_path
 
     t0 = time.perf_counter()
-    model = assemble(load_config(default_config_path()))
-    for physics in ("rig", "linear"):
+    # both built-in rigs: the CM gearbox's motor drive and the paper rig's ideal drive compile different kernels
+    runs = [(assemble(load_config(default_config_path(rig))), physics) for rig, physics in
+            ((CM_RIG, "rig"), (PAPER_RIG, "rig"), (PAPER_RIG, "linear"))]
+    for model, physics in runs:
         eng = Engine(model, EngineSettings(sample_rate_hz=5_000.0, initial_speed_rad_s=200.0, initial_torque_n_m=50.0,
                                            mesh_physics=physics), seed=0)
         eng.step(700)

@@ -179,3 +179,24 @@ def tooth_pairing(config: RigConfig) -> tuple[ToothPairing, ...]:
         period = za * zb // g
         out.append(ToothPairing(m.name, za, zb, g, period, period // za, period // zb))
     return tuple(out)
+
+
+def tooth_mesh_angles_rad(config: RigConfig, train: GearTrain, gear: str, tooth: int) -> dict[str, float]:
+    """For each mesh `gear` is in: the angle of its shaft (rad, in [0, 2 pi); the shaft's own signed angle, counter-
+    clockwise seen from +z, 0 at a run's first sample) at which tooth `tooth` stands at that mesh's pitch point.
+
+    The numbering (docs/variability.md, "Tooth numbering"): teeth are counted 0 .. z - 1 counter-clockwise in the
+    gear's own frame, tooth 0 on the gear's angle-0 line, so tooth k sits at phi + 2 pi k / z for a shaft angle phi;
+    it meshes when that direction points at the mate's centre (the mesh's centre line from this gear, `azimuth_rad`
+    from the driving gear, plus pi from the driven one). So a gear turning counter-clockwise meshes its teeth in
+    falling order (k, k - 1, ...), one turning clockwise in rising order."""
+    g = config.gear(gear)
+    if isinstance(tooth, bool) or not isinstance(tooth, int) or not 0 <= tooth < g.teeth:
+        raise ValueError(f"tooth must be an integer in [0, {g.teeth}), got {tooth!r}")
+    out = {}
+    for m in train.meshes:
+        if gear not in (m.driving_gear, m.driven_gear):
+            continue
+        towards_mate = m.azimuth_rad + (0.0 if gear == m.driving_gear else math.pi)
+        out[m.name] = (towards_mate - 2.0 * math.pi * tooth / g.teeth) % (2.0 * math.pi)
+    return out

@@ -34,7 +34,7 @@ from gear_rig.errors import ConfigError, GearRigError
 from gear_rig.recording.vibration import channels_label
 
 PARAMETERS: dict[str, tuple[object, str]] = {
-    "config": ("", "rig YAML (tooth counts and speed ratios); empty = the installed three-shaft rig"),
+    "config": ("", "rig YAML (tooth counts and speed ratios); empty = the installed CM gearbox (cm_rig.yaml)"),
     "channels": ("", "YAML mapping shaft -> vibration channel; empty = each shaft's first bearing's acc_<b>.x"),
     "shafts": ("", "comma-separated shafts to monitor; empty = every shaft that carries a gear"),
     "tacho_channel": ("tacho", "tachometer channel (pulses rise through 0.5)"),

@@ -34,6 +34,7 @@ class SimParams:
     realtime: bool
     seed: int
     instance_seed: int
+    start_transient: bool
     initial_speed_rad_s: float
     initial_torque_n_m: float
     max_mode_frequency_hz: float
@@ -81,7 +82,7 @@ def cpu_count() -> int:
 
 # Defaults are shared with config/sim_params.yaml (a test compares them).
 PARAMETERS: dict[str, Spec] = {
-    "config": Spec("", "rig YAML file; empty = the installed three-shaft rig"),
+    "config": Spec("", "rig YAML file; empty = the installed condition-monitoring gearbox (cm_rig.yaml)"),
     "scenario": Spec("", "scenario YAML (timetable of speed/torque/fault changes); empty = none"),
     "duration_s": Spec(0.0, "stop after this much simulated time; 0 = run until shut down", lo=0.0,
                        hi=limits.MAX_EVENT_TIME_S),
@@ -92,8 +93,10 @@ PARAMETERS: dict[str, Spec] = {
                           lo_open=True),
     "realtime": Spec(True, "true: paced by the wall clock; false: as fast as possible, publishing /clock"),
     "seed": Spec(0, "random seed of the engine's noise", lo=0, hi=2**63 - 1),
-    "instance_seed": Spec(0, "which gearbox of the drawing: seeds the tooth errors (independent of seed)", lo=0,
+    "instance_seed": Spec(0, "which gearbox of the drawing: seeds its tooth errors, unbalance, alignment, runout and "
+                             "bearing clearances (independent of seed)", lo=0,
                           hi=2**63 - 1),
+    "start_transient": Spec(False, "true: start from rest (the start transient); false: in the run's steady state"),
     "initial_speed_rad_s": Spec(0.0, "input-shaft speed command at start (rad/s, signed)",
                                 lo=-limits.MAX_SPEED_RAD_S, hi=limits.MAX_SPEED_RAD_S),
     "initial_torque_n_m": Spec(0.0, "load torque command at start (N m)", lo=-limits.MAX_TORQUE_N_M,
@@ -300,7 +303,7 @@ def check_params_files(argv: list[str]) -> None:
 
 
 def default_config_path() -> Path:
-    """The built-in three-shaft rig (see gear_rig.resources: source tree, ament prefixes, sys.prefix)."""
+    """The built-in condition-monitoring gearbox (see gear_rig.resources: source tree, ament prefixes, sys.prefix)."""
     try:
         return resources.default_config_path()
     except FileNotFoundError as exc:
@@ -331,7 +334,8 @@ def engine_settings(api, p: SimParams, scenario):
         speed, torque = scenario.initial_state(speed, torque)
     kwargs = dict(sample_rate_hz=p.sample_rate_hz, max_mode_frequency_hz=p.max_mode_frequency_hz or None,
                   motor_time_constant_s=p.motor_time_constant_s, max_accel_rad_s2=p.max_accel_rad_s2,
-                  initial_speed_rad_s=speed, initial_torque_n_m=torque, instance_seed=p.instance_seed)
+                  initial_speed_rad_s=speed, initial_torque_n_m=torque, instance_seed=p.instance_seed,
+                  start_at_equilibrium=not p.start_transient)
     sensors = parse_structured("sensors", p.sensors, None)
     if sensors is not None:
         if not isinstance(sensors, list) or not all(isinstance(s, dict) for s in sensors):

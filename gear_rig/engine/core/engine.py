@@ -48,7 +48,8 @@ class Engine:
         self.settings = settings or EngineSettings()
         st = self.settings
         self.unit = UnitDay(model, st, seed)        # the instance and its day (docs/variability.md)
-        model = self.base_model = self.unit.model
+        geometry_model, model = model, self.unit.model     # (the same gears: the mesh tables are shared by both)
+        self.base_model = model
         speed0 = st.initial_speed_rad_s * self.unit.speed_offset()
         torque0 = st.initial_torque_n_m * (float(self.unit.load_factor(0, 1)[0]) if self.unit.varies_load else 1.0)
         self.dt = 1.0 / st.sample_rate_hz
@@ -59,7 +60,7 @@ class Engine:
         self.direction0 = float(cfg.drive.direction)
         self._seed = seed
         self.output_thread = True       # a chunk's outputs on the second core (gear_rig/engine/core/pipeline.py)
-        self.contact = MeshContact(model, st, self.shaft_names)
+        self.contact = MeshContact(geometry_model, st, self.shaft_names)
         ratios = [model.train.speed_ratio[s] for s in self.shaft_names]
         self.controlled = cfg.drive.kind == "motor"
         if self.controlled:

@@ -19,7 +19,7 @@ class ProbeRunout:
 
     def __init__(self, model, sensor_channel_specs, shaft_names, tracks: dict):
         bearings = {b.name: b for b in model.config.bearings}
-        self.rows, self.shafts, self.coef = [], [], []
+        rows, shafts, coef = [], [], []
         directions = {}
         for i, spec in enumerate(sensor_channel_specs):
             # a spec appears once per direction, in order: count which direction this row is
@@ -35,13 +35,22 @@ class ProbeRunout:
             # r(psi - phi) = sum_k A_k cos(k phi) + B_k sin(k phi)
             a, b = np.asarray(track.cos_m), np.asarray(track.sin_m)
             k = np.arange(1, len(a) + 1)
-            A = a * np.cos(k * psi) + b * np.sin(k * psi)
-            B = a * np.sin(k * psi) - b * np.cos(k * psi)
-            self.rows.append(i)
-            self.shafts.append(shaft_names.index(bearings[spec.location].shaft))
-            self.coef.append((A, B))
-        self.rows = np.asarray(self.rows, dtype=np.intp)
-        self.orders = max((len(c[0]) for c in self.coef), default=0)
+            rows.append(i)
+            shafts.append(shaft_names.index(bearings[spec.location].shaft))
+            coef.append((a * np.cos(k * psi) + b * np.sin(k * psi), a * np.sin(k * psi) - b * np.cos(k * psi)))
+        self.rows = np.asarray(rows, dtype=np.intp)
+        self.orders = max((len(c[0]) for c in coef), default=0)
+        K = self.orders
+        # per shaft: the columns (rows of this object) it drives and their coefficients [2 K, columns] against the
+        # harmonics [cos phi .. cos K phi, sin phi .. sin K phi]
+        self._groups = []
+        for s in sorted(set(shafts)):
+            cols = [j for j, sh in enumerate(shafts) if sh == s]
+            m = np.zeros((2 * K, len(cols)))
+            for c, j in enumerate(cols):
+                A, B = coef[j]
+                m[:len(A), c], m[K:K + len(B), c] = A, B
+            self._groups.append((s, np.asarray(cols, dtype=np.intp), m))
 
     @property
     def active(self) -> bool:
@@ -49,16 +58,13 @@ class ProbeRunout:
 
     def values(self, cos: np.ndarray, sin: np.ndarray, out: np.ndarray) -> np.ndarray:
         """Runout [n, rows] (m) of a block with cos / sin of the shaft angles [n, shafts] into out."""
-        out[:] = 0.0
-        for s in sorted(set(self.shafts)):
-            c1, s1 = cos[:, s], sin[:, s]
-            ck, sk = c1, s1
-            cols = [j for j, sh in enumerate(self.shafts) if sh == s]
-            for order in range(self.orders):
-                if order:
-                    ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
-                for j in cols:
-                    A, B = self.coef[j]
-                    if order < len(A):
-                        out[:, j] += A[order] * ck + B[order] * sk
+        n, K = cos.shape[0], self.orders
+        h = np.empty((2 * K, n))                # harmonics, one contiguous row each
+        for s, cols, m in self._groups:
+            c1, s1 = np.ascontiguousarray(cos[:, s]), np.ascontiguousarray(sin[:, s])
+            h[0], h[K] = c1, s1
+            for k in range(1, K):               # cos (k+1) phi, sin (k+1) phi by angle addition
+                np.subtract(h[k - 1] * c1, h[K + k - 1] * s1, out=h[k])
+                np.add(h[K + k - 1] * c1, h[k - 1] * s1, out=h[K + k])
+            out[:, cols] = h.T @ m
         return out

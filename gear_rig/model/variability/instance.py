@@ -49,7 +49,7 @@ class TrackRunout:
             out += a * np.cos(k * theta) + b * np.sin(k * theta)
         return out
 
-    def peak_to_peak_m(self, points: int = 4096) -> float:
+    def peak_to_peak_m(self, points: int = 1024) -> float:
         return float(np.ptp(self.radius_m(2 * math.pi * np.arange(points) / points)))
 
 

@@ -27,6 +27,7 @@ through the load-zone model (`gear_rig.model.bearings.load_zone`, at a reference
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -78,17 +79,20 @@ def clearance_reduction_m(ring_temperature_difference_k: float, inner_raceway_di
     return STEEL_EXPANSION_PER_K * ring_temperature_difference_k * inner_raceway_diameter_m / 2.0
 
 
-def bearing_stiffness_factor(geometry, clearance_m: float, reference_load_n: float, cage_angles: int = 4) -> float:
-    """k_r(clearance) / k_r(nominal clearance) of a rolling-element bearing at a radial load (load-zone model, mean
-    over `cage_angles` cage positions of one element pitch)."""
+@functools.lru_cache(maxsize=256)
+def radial_stiffness_n_per_m(geometry, clearance_m: float, load_n: float, cage_angles: int = 2) -> float:
+    """Mean radial stiffness of a bearing at a radial load over `cage_angles` cage positions within one element
+    pitch (load-zone model, `gear_rig.model.bearings.load_zone`), at the given radial clearance."""
     import dataclasses
 
     from gear_rig.model.bearings.load_zone import load_distribution
+    g = dataclasses.replace(geometry, radial_clearance_m=max(0.0, clearance_m))
+    pitch = 2.0 * math.pi / geometry.n_elements
+    return float(np.mean([load_distribution(g, load_n, pitch * i / cage_angles).radial_stiffness_n_per_m
+                          for i in range(cage_angles)]))
 
-    def k(c):
-        g = dataclasses.replace(geometry, radial_clearance_m=max(0.0, c))
-        pitch = 2.0 * math.pi / geometry.n_elements
-        return np.mean([load_distribution(g, reference_load_n, pitch * i / cage_angles).radial_stiffness_n_per_m
-                        for i in range(cage_angles)])
 
-    return float(k(clearance_m) / k(geometry.radial_clearance_m))
+def bearing_stiffness_factor(geometry, clearance_m: float, reference_load_n: float) -> float:
+    """k_r(clearance) / k_r(the geometry's own clearance) of a rolling-element bearing at a radial load."""
+    return (radial_stiffness_n_per_m(geometry, float(clearance_m), float(reference_load_n))
+            / radial_stiffness_n_per_m(geometry, float(geometry.radial_clearance_m), float(reference_load_n)))

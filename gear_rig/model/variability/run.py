@@ -28,23 +28,34 @@ import numpy as np
 
 STREAM = 21
 WANDER_TERMS = 8
+WANDER_GRID_S = 0.01              # the wander is linear between its values at multiples of this time
 RING_DT_RANGE_K = (2.0, 8.0)      # inner minus outer ring temperature (K), uniform per run (SKF: 5-10 K at speed)
 
 
 @dataclass(frozen=True)
 class Wander:
-    """A slow Gaussian wander w(t) = amplitude sum_j cos(omega_j t + phase_j) (module docstring)."""
+    """A slow Gaussian wander w(t) = amplitude sum_j cos(omega_j t + phase_j) (module docstring), taken at
+    multiples of WANDER_GRID_S and linear between them (the fastest term's period is seconds: the interpolation
+    moves it by less than 1e-6 of its amplitude, and a block of samples costs a few cosines)."""
 
     amplitude: float
     omega_rad_s: tuple[float, ...]
     phase_rad: tuple[float, ...]
 
-    def __call__(self, t_s) -> np.ndarray:
+    def exact(self, t_s) -> np.ndarray:
         t = np.asarray(t_s, dtype=float)
         out = np.zeros(t.shape)
         for w, p in zip(self.omega_rad_s, self.phase_rad, strict=True):
             out += np.cos(w * t + p)
         return self.amplitude * out
+
+    def __call__(self, t_s) -> np.ndarray:
+        t = np.asarray(t_s, dtype=float)
+        if t.size == 0:
+            return np.zeros(t.shape)
+        g0, g1 = math.floor(float(t.min()) / WANDER_GRID_S), math.floor(float(t.max()) / WANDER_GRID_S) + 1
+        grid = np.arange(g0, g1 + 1) * WANDER_GRID_S
+        return np.interp(t, grid, self.exact(grid))
 
 
 def draw_wander(rng: np.random.Generator, rms: float, min_period_s: float, max_period_s: float) -> Wander:
