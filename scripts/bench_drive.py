@@ -111,8 +111,8 @@ def main() -> None:
         from gear_rig.engine import Engine, EngineSettings
         from gear_rig.model.assembly import assemble
         from gear_rig.model.config_load import load_config
-        from gear_rig.resources import default_config_path
-        model = assemble(load_config(default_config_path()))
+        from gear_rig.resources import PAPER_RIG, default_config_path
+        model = assemble(load_config(default_config_path(PAPER_RIG)))
         eng = Engine(model, EngineSettings(sample_rate_hz=FS, initial_speed_rad_s=150.0, initial_torque_n_m=100.0))
         eng.step(512)
 

@@ -39,7 +39,7 @@ from gear_rig.engine import Engine, EngineSettings, default_sensors
 from gear_rig.model.assembly import assemble
 from gear_rig.model.config_load import load_config
 from gear_rig.model.housing import rigid_housing
-from gear_rig.resources import default_config_path
+from gear_rig.resources import PAPER_RIG, default_config_path
 
 RPM = 2 * math.pi / 60
 STAGES = (("drive", "drive", "samples"), ("inputs", "inputs", "build_fast"), ("dynamics", None, "_dynamics"))
@@ -64,26 +64,45 @@ def bench_engine(model, fs: float, sim_s: float, repeat: int, ramp: bool, physic
     """(RTF, stage ms per simulated s, engine) of the best of `repeat` runs."""
     best = None
     for _ in range(repeat):
-        speed0 = 0.0 if ramp else 3000 * RPM
-        eng = Engine(model, EngineSettings(sample_rate_hz=fs, initial_speed_rad_s=speed0, initial_torque_n_m=100.0,
-                                           mesh_physics=physics, sensors=sensors(model, fs) if sensors else None))
-        if faults:
-            eng.set_faults(faults)
-        block = int(fs * 0.1)
-        eng.step(block)
-        if ramp:
-            eng.set_speed_command(6000 * RPM, ramp_s=sim_s)
-        acc = dict.fromkeys([s[0] for s in STAGES], 0.0)
-        _instrument(eng, acc)
-        t0 = time.perf_counter()
-        for _ in range(int(round(sim_s / 0.1))):
-            eng.step(block)
-        wall = time.perf_counter() - t0
-        if best is None or wall < best[0]:
-            best = (wall, acc, eng)
+        best = _one_run(model, fs, sim_s, ramp, physics, sensors, faults, best)
     wall, acc, eng = best
     acc["other"] = wall - sum(acc.values())
     return sim_s / wall, {k: 1e3 * v / sim_s for k, v in acc.items()}, eng
+
+
+def bench_interleaved(cases, fs: float, sim_s: float, repeat: int) -> list:
+    """bench_engine's result for each (model, ramp, physics, sensors, faults) case, their runs interleaved (one
+    run of each per round, best of `repeat` rounds), so that a machine shared with other jobs loads them alike and
+    their ratio holds."""
+    best = [None] * len(cases)
+    for _ in range(repeat):
+        for i, (model, ramp, physics, sensors, faults) in enumerate(cases):
+            best[i] = _one_run(model, fs, sim_s, ramp, physics, sensors, faults, best[i])
+    out = []
+    for wall, acc, eng in best:
+        acc["other"] = wall - sum(acc.values())
+        out.append((sim_s / wall, {k: 1e3 * v / sim_s for k, v in acc.items()}, eng))
+    return out
+
+
+def _one_run(model, fs, sim_s, ramp, physics, sensors, faults, best):
+    """One timed run; returns the better of it and `best` as (wall s, stage seconds, engine)."""
+    speed0 = 0.0 if ramp else 3000 * RPM
+    eng = Engine(model, EngineSettings(sample_rate_hz=fs, initial_speed_rad_s=speed0, initial_torque_n_m=100.0,
+                                       mesh_physics=physics, sensors=sensors(model, fs) if sensors else None))
+    if faults:
+        eng.set_faults(faults)
+    block = int(fs * 0.1)
+    eng.step(block)
+    if ramp:
+        eng.set_speed_command(6000 * RPM, ramp_s=sim_s)
+    acc = dict.fromkeys([s[0] for s in STAGES], 0.0)
+    _instrument(eng, acc)
+    t0 = time.perf_counter()
+    for _ in range(int(round(sim_s / 0.1))):
+        eng.step(block)
+    wall = time.perf_counter() - t0
+    return (wall, acc, eng) if best is None or wall < best[0] else best
 
 
 def bench_lsim(model, speed: float, repeat: int) -> float:
@@ -114,8 +133,8 @@ from gear_rig.engine import Engine, EngineSettings, default_sensors
 from gear_rig.model.assembly import assemble
 from gear_rig.model.config_load import load_config
 from gear_rig.model.housing import rigid_housing
-from gear_rig.resources import default_config_path
-e = Engine(assemble(load_config(default_config_path())), EngineSettings(sample_rate_hz=50000.0,
+from gear_rig.resources import PAPER_RIG, default_config_path
+e = Engine(assemble(load_config(default_config_path(PAPER_RIG))), EngineSettings(sample_rate_hz=50000.0,
            initial_speed_rad_s=314.0, initial_torque_n_m=100.0))
 e.step(500)
 print(time.perf_counter() - t0)
@@ -127,8 +146,8 @@ from gear_rig.engine import Engine, EngineSettings, default_sensors
 from gear_rig.model.assembly import assemble
 from gear_rig.model.config_load import load_config
 from gear_rig.model.housing import rigid_housing
-from gear_rig.resources import default_config_path
-e = Engine(assemble(load_config(default_config_path())), EngineSettings(sample_rate_hz=20000.0,
+from gear_rig.resources import PAPER_RIG, default_config_path
+e = Engine(assemble(load_config(default_config_path(PAPER_RIG))), EngineSettings(sample_rate_hz=20000.0,
            initial_speed_rad_s=314.0, initial_torque_n_m=100.0))
 e.step(2000)
 t0 = time.perf_counter(); e.step(2000); print(0.1 / (time.perf_counter() - t0))
@@ -165,7 +184,7 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per run")
     ap.add_argument("--rates", type=float, nargs="+", default=[20.0, 50.0, 100.0], help="sample rates, kHz")
     args = ap.parse_args()
-    cfg = load_config(default_config_path())
+    cfg = load_config(default_config_path(PAPER_RIG))
     model = assemble(cfg)
     grounded = assemble(rigid_housing(cfg))
     motor = assemble(load_config(Path(__file__).resolve().parent.parent / "config" / "motor_rig.yaml"))
@@ -184,8 +203,14 @@ def main() -> None:
     for fs in [1e3 * r for r in args.rates]:
         grounded_rtf = None
         rtfs = {}
+        paired = ("steady, contact", "CM gearbox (default)")      # measured interleaved: their ratio is the claim
+        pair = dict(zip(paired, bench_interleaved([c[1:] for c in cases if c[0] in paired], fs, args.seconds,
+                                                  args.repeat), strict=True))
         for label, m, ramp, physics, sensors, faults in cases:
-            rtf, stages, eng = bench_engine(m, fs, args.seconds, args.repeat, ramp, physics, sensors, faults)
+            if label in pair:
+                rtf, stages, eng = pair[label]
+            else:
+                rtf, stages, eng = bench_engine(m, fs, args.seconds, args.repeat, ramp, physics, sensors, faults)
             grounded_rtf = grounded_rtf or rtf
             rtfs[label] = rtf
             st = "  ".join(f"{k} {v:5.1f}" for k, v in stages.items())
@@ -194,7 +219,7 @@ def main() -> None:
                   f"{rtf:7.1f} {rtf / base:7.0f} {grounded_rtf / rtf:8.2f}   {st}{extra}")
         print(f"{fs / 1e3:7.0f} kHz: CM gearbox (the default since issue 21) costs "
               f"{rtfs['steady, contact'] / rtfs['CM gearbox (default)']:.2f} x the paper rig's steady contact run "
-              f"(the default before it), measured in this run")
+              f"(the default before it), the two measured interleaved in this run")
     slow = _python(NO_NUMBA, {"GEAR_RIG_NO_NUMBA": "1"})
     print(f"without numba (plain Python kernels), 20 kHz steady contact: RTF {slow:.3f}")
     warm, cold = cold_starts(args.repeat)

@@ -17,7 +17,7 @@ from gear_rig.analysis.campbell import campbell
 from gear_rig.analysis.modal import modal_analysis
 from gear_rig.model.assembly import assemble
 from gear_rig.model.config_load import load_config
-from gear_rig.resources import default_config_path
+from gear_rig.resources import PAPER_RIG, default_config_path
 
 
 def best_ms(fn, repeat: int = 5) -> float:
@@ -30,7 +30,7 @@ def best_ms(fn, repeat: int = 5) -> float:
 
 
 def main() -> None:
-    path = default_config_path()
+    path = default_config_path(PAPER_RIG)
     t_load = best_ms(lambda: assemble(load_config(path)))
     model = assemble(load_config(path))
     speed = 10000 * 2 * np.pi / 60

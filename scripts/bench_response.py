@@ -12,7 +12,7 @@ from gear_rig.analysis.response import _force_phasors, forced_response
 from gear_rig.model.assembly import assemble
 from gear_rig.model.config_load import load_config
 from gear_rig.model.excitation import harmonic_loads
-from gear_rig.resources import default_config_path
+from gear_rig.resources import PAPER_RIG, default_config_path
 
 
 def best_of(fn, repeat=3):
@@ -25,7 +25,7 @@ def best_of(fn, repeat=3):
 
 
 def main():
-    model = assemble(load_config(default_config_path()))
+    model = assemble(load_config(default_config_path(PAPER_RIG)))
     speeds = np.linspace(100.0, 10000.0, 500) * 2 * np.pi / 60
     loads = harmonic_loads(model, "both", 100.0)
     F = _force_phasors(model, speeds, loads)

@@ -22,7 +22,7 @@ from gear_rig.model.assembly import assemble
 from gear_rig.model.config_load import load_config
 from gear_rig.model.housing import rigid_housing
 from gear_rig.model.housing.matrices import housing_matrices
-from gear_rig.resources import default_config_path
+from gear_rig.resources import PAPER_RIG, default_config_path
 
 RPM = 2.0 * math.pi / 60.0
 
@@ -35,7 +35,7 @@ def main() -> None:
     ap.add_argument("--sweep", action="store_true", help="also the level from 500 to 6000 rpm (same unbalance)")
     ap.add_argument("--plot", metavar="PNG", help="draw the sweep (implies --sweep) to this file")
     args = ap.parse_args()
-    cfg = load_config(args.config or default_config_path())
+    cfg = load_config(args.config or default_config_path(PAPER_RIG))
     h = housing_matrices(cfg.housing)
     if h is None:
         raise SystemExit(f"{cfg.name}: the housing is rigid; nothing to calibrate")

@@ -26,7 +26,7 @@ from gear_rig.engine import Engine, EngineSettings, SensorSpec  # noqa: E402
 from gear_rig.model.assembly import assemble  # noqa: E402
 from gear_rig.model.bearings.kinematics import defect_frequencies  # noqa: E402
 from gear_rig.model.config_load import load_config  # noqa: E402
-from gear_rig.resources import default_config_path  # noqa: E402
+from gear_rig.resources import PAPER_RIG, default_config_path  # noqa: E402
 
 FS = 50_000.0
 F_SHAFT = 25.0
@@ -110,7 +110,7 @@ def main() -> None:
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    model = assemble(load_config(default_config_path()))
+    model = assemble(load_config(default_config_path(PAPER_RIG)))
     spectra_and_envelopes(model, out)
     mounted_resonance(model, out)
     print(f"wrote bearing_spectra.png, bearing_envelopes.png, mounted_resonance.png to {out}")

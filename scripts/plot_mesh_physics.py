@@ -24,7 +24,7 @@ from gear_rig.engine import Engine, EngineSettings  # noqa: E402
 from gear_rig.engine.mesh.tables import build_mesh_tables  # noqa: E402
 from gear_rig.model.assembly import assemble  # noqa: E402
 from gear_rig.model.config_load import load_config  # noqa: E402
-from gear_rig.resources import default_config_path  # noqa: E402
+from gear_rig.resources import PAPER_RIG, default_config_path  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 RPM = 2 * math.pi / 60
@@ -32,7 +32,7 @@ RPM = 2 * math.pi / 60
 
 def tvms(out: Path) -> None:
     spur = assemble(load_config(ROOT / "config" / "spur_pair_rig.yaml"))
-    rig = assemble(load_config(default_config_path()))
+    rig = assemble(load_config(default_config_path(PAPER_RIG)))
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.6), sharey=False)
     theta = np.linspace(0.0, 2.0, 2000, endpoint=False)
     for ax, (model, mesh, title) in zip(axes, ((spur, 0, "spur pair 50/50 (eps_alpha 1.75)"),
@@ -75,7 +75,7 @@ def _run(model, fs, seconds, rpm, torque, faults=None, steps=(), **settings):
 
 
 def crack_spectra(out: Path) -> None:
-    model = assemble(load_config(default_config_path()))
+    model = assemble(load_config(default_config_path(PAPER_RIG)))
     fs, f1 = 20_000.0, 50.0
     gmf = 23 * f1
     crack = {"tooth_defects": [{"gear": "gear1", "tooth": 3, "kind": "crack", "depth_fraction": 0.5}]}
@@ -99,7 +99,7 @@ def crack_spectra(out: Path) -> None:
 
 
 def torque_step(out: Path) -> None:
-    model = assemble(load_config(default_config_path()))
+    model = assemble(load_config(default_config_path(PAPER_RIG)))
     fs = 50_000.0
     s = _run(model, fs, 0.3, 3000.0, 300.0, steps=[(int(0.1 * fs), lambda e: e.set_torque_command(2.0))])
     t = s["time"] - s["time"][0]

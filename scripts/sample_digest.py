@@ -1,7 +1,8 @@
 """Digests (SHA-256) of the samples the rig produces, to prove that a refactoring changed no sample.
 
 Runs a fixed set of cases through the public entry points and prints one digest per case:
-- the engine (`gear_rig.engine.Engine`) on the default rig, the motor rig and the spur pair, steady and through a
+- the engine (`gear_rig.engine.Engine`) on the paper's rig, the motor rig, the CM gearbox (its unit and day drawn
+  from the seeds) and the spur pair, steady and through a
   speed ramp and a load step, with tooth faults, bearing defects, added unbalance and a bearing stiffness loss set
   while running, and with the seed's linear meshes;
 - `gear-rig simulate` of a scenario to .npz and .mcap, and `simulate --from` of that recording (whose samples must
@@ -145,6 +146,7 @@ def digests() -> dict:
         "engine default rig 50 kHz": _engine_case("three_shaft_rig.yaml", fs=50_000.0),
         "engine default rig, linear meshes": _engine_case("three_shaft_rig.yaml", physics="linear"),
         "engine motor rig": _engine_case("motor_rig.yaml"),
+        "engine CM gearbox": _engine_case("cm_rig.yaml"),
         "engine spur pair": _engine_case("spur_pair_rig.yaml"),
     }
     with tempfile.TemporaryDirectory() as tmp:

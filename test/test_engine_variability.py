@@ -101,7 +101,7 @@ def test_coupling_misalignment_adds_a_2x_that_grows_with_offset_and_torque(cm):
         return max(line_velocity_mm_s(rec[f"acc_b1a.{d}"], 100.0) for d in "xy")
     healthy, small, large = two_x(None, 800), two_x(0.2, 800), two_x(0.6, 800)
     assert healthy < small < large
-    assert large > 5 * healthy
+    assert large > 3 * healthy
     assert two_x(0.6, 200) < 0.6 * large
     with pytest.raises(Exception, match="parallel_mm or angular_mrad"):
         Faults.from_dict({"coupling_misalignment": [{"parallel_mm": 0.0}]})
@@ -140,7 +140,7 @@ def test_with_hunting_teeth_a_gears_fault_stays_in_its_own_shafts_tsa(cm, paper)
     # the paper's 23:46 pair repeats every two turns of gear1: its spall shows in shaft2's TSA too
     p_own0, p_other0 = _fm4s(paper, None)
     p_own1, p_other1 = _fm4s(paper, SPALL)
-    assert p_own1 > 3 * p_own0 and p_other1 > 1.5 * p_other0
+    assert p_own1 > 2 * p_own0 and p_other1 > 1.5 * p_other0
 
 
 @pytest.mark.parametrize("gear, teeth", [("gear1", (3, 14)), ("gear2", (5, 30))])

@@ -361,6 +361,29 @@ def test_node_gives_the_same_samples_as_the_engine_offline(ros, rig_file):
         np.testing.assert_allclose(data, offline[round(t0 * FS)], rtol=1e-12, atol=0.0)
 
 
+def test_the_node_on_its_built_in_cm_gearbox_gives_the_engines_samples(ros):
+    """The built-in rig varies per instance and run seed (docs/variability.md): the node's samples are still the
+    engine's offline, for the same seeds."""
+    from gear_rig.resources import default_config_path
+
+    model = assemble(load_config(default_config_path()))
+    with running_sim(Path(""), config="", initial_speed_rad_s=SPEED, initial_torque_n_m=30.0, seed=5,
+                     instance_seed=2) as (node, probe):
+        probe.wait_for(lambda p: len(p.blocks) >= 6, what="6 blocks")
+        with probe.lock:
+            received = list(probe.blocks[:6])
+        settings = node.engine_settings
+    assert node.model.config.name == "cm_rig" and settings.instance_seed == 2
+    engine = API.Engine(model, settings, seed=5)
+    n = received[0][1].shape[0]
+    offline = {}
+    while engine.sample_index <= round(received[-1][0] * FS):
+        block = engine.step(n)
+        offline[block.start_index] = block.data.copy()
+    for t0, data in received:
+        np.testing.assert_allclose(data, offline[round(t0 * FS)], rtol=1e-12, atol=0.0)
+
+
 @pytest.mark.skipif(not rh.real_engine_available(), reason="a node process needs gear_rig.engine")
 def test_realtime_blocks_are_paced_by_the_wall_clock(ros, rig_file):
     cmd = [sys.executable, "-m", "gear_rig.ros.sim_node", "--ros-args", "-p", "realtime:=true",

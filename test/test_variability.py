@@ -83,6 +83,8 @@ def test_residual_unbalance_stays_within_its_grade_and_is_the_instances(cm):
         u_per = permissible_unbalance_kg_m(spec.grade_mm_s, mass, spec.speed_rpm * RPM * abs(ratio[shaft.name]))
         totals = np.array([sum(r.unbalance_kg_m for r in d if r.body in {b.name for b in own}) for d in draws])
         assert np.all(totals <= u_per * (1 + 1e-12)) and np.all(totals >= spec.fraction_low * u_per * (1 - 1e-12))
+        # a rotor's residual is static, on its heaviest body
+        assert [r.body for r in draws[0] if r.body in {b.name for b in own}] == [max(own, key=lambda b: b.mass_kg).name]
     phases = np.array([r.phase_rad for d in draws for r in d])
     assert abs(np.mean(np.exp(1j * phases))) < 0.25       # no preferred angle
 
@@ -103,11 +105,11 @@ def test_runout_meets_api_670_and_a_round_eccentric_track_reads_as_a_forward_orb
     specs = [s for s in default_sensors(cm) if s.name == "prox_b1a"]
     rows = [s for s in specs for _ in s.directions]
     runout = ProbeRunout(cm, rows, [s.name for s in cm.config.shafts], {"b1a": track})
-    phi = np.linspace(0.0, 2 * math.pi, 17)
-    cos, sin = np.cos(phi)[:, None] * np.ones(3), np.sin(phi)[:, None] * np.ones(3)
-    out = runout.values(cos, sin, np.empty((len(phi), 2)))
-    np.testing.assert_allclose(out[:, 0], e * np.cos(phi + beta), atol=1e-18)
-    np.testing.assert_allclose(out[:, 1], e * np.sin(phi + beta), atol=1e-18)
+    phi = np.linspace(0.0, 2 * math.pi, 17, endpoint=False)
+    out = runout.values(phi[:, None] * np.ones(3), np.empty((len(phi), 2)))
+    # (the look-up table's linear interpolation: within (2 pi / 1024)^2 / 8 of the amplitude)
+    np.testing.assert_allclose(out[:, 0], e * np.cos(phi + beta), atol=5e-6 * e)
+    np.testing.assert_allclose(out[:, 1], e * np.sin(phi + beta), atol=5e-6 * e)
 
 
 def test_coupling_loads_are_a_static_and_a_2x_part_of_the_secondary_couple():

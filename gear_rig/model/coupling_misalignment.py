@@ -62,24 +62,30 @@ class Misalignment:
         return self.parallel_m == 0.0 and self.angular_rad == 0.0
 
 
-def coupling_loads(m: Misalignment, cos_phi: np.ndarray, sin_phi: np.ndarray, torque_n_m: np.ndarray) -> np.ndarray:
-    """Loads [n, 4] = (F_x, F_y (N), M_x, M_y (N m)) on the driven shaft's coupling node at shaft angles phi (given by
-    their cosine and sine) and transmitted torques T (N m, signed: the couple follows the torque's sign)."""
-    c2 = cos_phi * cos_phi - sin_phi * sin_phi         # cos 2 phi, sin 2 phi
-    s2 = 2.0 * sin_phi * cos_phi
-    out = np.zeros((len(cos_phi), 4))
-    moments = []
+def load_patterns(m: Misalignment) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+    """(A0, C, S): the loads (F_x, F_y (N), M_x, M_y (N m)) per N m of transmitted torque are
+    A0 + C cos(2 phi) + S sin(2 phi) at shaft angle phi (the module's formulas: each flex plane's couple
+    (tan(beta) / 2) [u(psi) - u(2 phi - psi)] expanded in cos 2 phi and sin 2 phi)."""
+    parts = []
     for beta, psi in m.articulations:
         k = 0.5 * math.tan(beta)
         cp, sp = math.cos(psi), math.sin(psi)
-        # u(2 phi - psi) = (cos 2phi cos psi + sin 2phi sin psi, sin 2phi cos psi - cos 2phi sin psi)
-        mx = k * (cp - (c2 * cp + s2 * sp))
-        my = k * (sp - (s2 * cp - c2 * sp))
-        moments.append((mx, my))
-    (mgx, mgy), (mmx, mmy) = moments
+        # static, cos 2phi and sin 2phi parts of (M_x, M_y)
+        parts.append((np.array([k * cp, k * sp]), np.array([-k * cp, k * sp]), np.array([-k * sp, -k * cp])))
     L = m.flex_plane_spacing_m
-    out[:, 0] = -(mgy + mmy) / L * torque_n_m        # F = z x (M_g + M_m) / L: (-M_y, M_x) / L
-    out[:, 1] = (mgx + mmx) / L * torque_n_m
-    out[:, 2] = mgx * torque_n_m
-    out[:, 3] = mgy * torque_n_m
-    return out
+    out = []
+    for j in range(3):
+        mg, mm = parts[0][j], parts[1][j]
+        total = mg + mm
+        out.append(tuple(float(x) for x in (-total[1] / L, total[0] / L, mg[0], mg[1])))   # F = z x (M_g + M_m) / L
+    return out[0], out[1], out[2]
+
+
+def coupling_loads(m: Misalignment, cos_phi: np.ndarray, sin_phi: np.ndarray, torque_n_m: np.ndarray) -> np.ndarray:
+    """Loads [n, 4] = (F_x, F_y (N), M_x, M_y (N m)) on the driven shaft's coupling node at shaft angles phi (given by
+    their cosine and sine) and transmitted torques T (N m, signed: the couple follows the torque's sign)."""
+    a0, c, s = (np.asarray(p) for p in load_patterns(m))
+    c2 = cos_phi * cos_phi - sin_phi * sin_phi         # cos 2 phi, sin 2 phi
+    s2 = 2.0 * sin_phi * cos_phi
+    t = np.asarray(torque_n_m, dtype=float)
+    return t[:, None] * (a0[None, :] + c2[:, None] * c[None, :] + s2[:, None] * s[None, :])

@@ -27,7 +27,7 @@ from gear_rig.engine.core.pipeline import output_pool
 from gear_rig.engine.core.reduction import ReducedModel, relayout_inputs, rigid_inertia_kg_m2, split
 from gear_rig.engine.core.scan import Scanner
 from gear_rig.engine.core.schedule import SystemCache, auto_spacing_rad_s
-from gear_rig.engine.core.start_state import steady_start
+from gear_rig.engine.core.start_state import harmonic_index, steady_start
 from gear_rig.engine.core.unit import UnitDay
 from gear_rig.engine.drive.ideal import Drive
 from gear_rig.engine.faults import Faults
@@ -159,11 +159,13 @@ class Engine:
             m = self.unit.instance.misalignment
         if m is None or m.is_zero:
             return None, ()
+        from gear_rig.model.coupling_misalignment import load_patterns
         from gear_rig.model.excitation import load_shaft
         motor = cfg.drive.motor
         node = motor.node if motor is not None and motor.node is not None else self.settings.motor_node
         per_load = abs(self.base_model.train.speed_ratio[load_shaft(self.base_model)])
-        return (self.shaft_names.index(cfg.drive.shaft), m, per_load), ((cfg.drive.shaft, int(node)),)
+        return (self.shaft_names.index(cfg.drive.shaft), m, per_load), ((cfg.drive.shaft, int(node),
+                                                                          load_patterns(m)),)
 
     def _system(self, speed: float):
         return self._cache.get(speed)
@@ -499,11 +501,13 @@ class Engine:
                 self._z, self._dF, mus, y = steady_start(self, float(speed[0]), float(accel[0]), phi[0],
                                                          float(direction[0]), base, float(torque[0]))
                 self._pending = None    # a bearing fault set before the first step: self._sys is its model already
+                if self.runout is not None:     # the probe tracks' runout is periodic in the shaft angles too
+                    self.runout.add_steady(y[:, self.n_ideal:self.n_published], phi[0], harmonic_index)
                 self.chain.start_filters_steady(mus, y[:, self.n_ideal:self.n_published])
         if self.n_encoder_rows:
             self._twist = self._buffer("twist", (n, self.n_encoder_rows))
         if self.runout is not None:
-            self._runout = self.runout.values(cos, sin, self._buffer("runout", (n, len(self.runout.rows))))
+            self._runout = self.runout.values(phi, self._buffer("runout", (n, len(self.runout.rows))))
         self._dynamics(u, cols, speed, theta, data)
         self._drive_channels(data, phi, speed)
         data[:, 0] = (k + np.arange(n)) * self.dt

@@ -13,9 +13,10 @@ for the driven gear). The window is a Hann pulse 1.5 tooth pitches wide. Its amp
 with F0 the mean mesh force of the load torque. Defect pulses enter delta only (no damping path).
 
 Only the input groups in use are built (`active_columns`): unbalance of the bodies that have one, delta/ddelta when
-some mesh has a displacement excitation, torque and acceleration always, and a misaligned coupling's loads (the
-`coupling` group: `gear_rig.model.coupling_misalignment.coupling_loads` at the coupling shaft's angle, carrying the
-input torque the load takes, |r_load| x load torque x direction).
+some mesh has a displacement excitation, torque and acceleration always, and a misaligned coupling's signals (the
+`coupling` group: T, T cos 2 phi, T sin 2 phi at the coupling shaft's angle phi, with T the input torque the load
+takes, |r_load| x load torque x direction; the loads' patterns are in the input matrix,
+`gear_rig.model.coupling_misalignment.load_patterns`).
 An instance's residual unbalance (gear_rig/model/variability/unbalance.py) adds to the bodies' unbalance as an added
 unbalance does.
 """
@@ -139,17 +140,20 @@ class InputBuilder:
                      np.arange(layout.n_inputs)[layout.slices["ddelta"]]]
         cols += [np.array([layout.slices["torque"].start, layout.slices["accel"].start])]
         if self.coupling is not None and layout.slices["coupling"].stop > layout.slices["coupling"].start:
-            cols += [np.arange(layout.n_inputs)[layout.slices["coupling"]][:4]]
+            cols += [np.arange(layout.n_inputs)[layout.slices["coupling"]][:3]]
         return np.concatenate(cols).astype(np.intp)
 
     def _coupling_loads(self, cos, sin, torque_n_m, direction, out, j) -> None:
-        """The misaligned coupling's four load columns into out[:, j:j + 4] (if the layout has them: `j + 4` fits)."""
-        if self.coupling is None or out.shape[1] < j + 4:
+        """The misaligned coupling's three signal columns T, T cos 2 phi, T sin 2 phi into out[:, j:j + 3] (if the
+        layout has them: `j + 3` fits)."""
+        if self.coupling is None or out.shape[1] < j + 3:
             return
-        from gear_rig.model.coupling_misalignment import coupling_loads
-        shaft, misalignment, per_load = self.coupling
-        out[:, j:j + 4] = coupling_loads(misalignment, cos[:, shaft], sin[:, shaft],
-                                         per_load * np.asarray(torque_n_m) * direction)
+        shaft, _, per_load = self.coupling
+        c, s = cos[:, shaft], sin[:, shaft]
+        t = out[:, j]
+        np.multiply(np.asarray(torque_n_m) * per_load, direction, out=t)
+        np.multiply(t, c * c - s * s, out=out[:, j + 1])
+        np.multiply(t, 2.0 * s * c, out=out[:, j + 2])
 
     def build(self, speed: np.ndarray, accel: np.ndarray, phi: np.ndarray, torque_n_m, direction: np.ndarray,
               out: np.ndarray, cols: np.ndarray | None = None) -> np.ndarray:

@@ -14,8 +14,9 @@ Inputs u (columns of `ReducedModel.B`, physical loads f = B u on the DOFs), name
   mesh_force  dF_k per mesh (N): the tooth force minus what the linear mesh spring and damper already apply
               (the contact feedback of gear_rig.engine.mesh.kernels.contact_scan); the load on the structure is
               -a_k dF_k
-  coupling    fx, fy (N), mx, my (N m) on each misaligned coupling's shaft node (gear_rig.model.coupling_misalignment;
-              only in a rig whose coupling is misaligned: the group is empty otherwise)
+  coupling    T, T cos 2 phi, T sin 2 phi per misaligned coupling (N m; T the torque it passes, phi its shaft's angle):
+              its loads A0 + C cos 2 phi + S sin 2 phi per N m on the x, y, theta_x, theta_y of its shaft node
+              (gear_rig.model.coupling_misalignment.load_patterns; only in a rig whose coupling is misaligned)
 Which groups a run uses changes with the rig and the faults; a block only carries the columns in use.
 
 Basis (rigid-body rotation prescribed: the torsional rigid mode is not a coordinate): the retained elastic
@@ -67,7 +68,7 @@ class InputLayout:
 
     def __init__(self, n_bodies: int, n_meshes: int, n_defect_bearings: int = 0, n_couplings: int = 0):
         sizes = {"unbalance": 2 * n_bodies, "delta": n_meshes, "ddelta": n_meshes, "torque": 1, "accel": 1,
-                 "bearing": 2 * n_defect_bearings, "mesh_force": n_meshes, "coupling": 4 * n_couplings}
+                 "bearing": 2 * n_defect_bearings, "mesh_force": n_meshes, "coupling": 3 * n_couplings}
         self.slices, start = {}, 0
         for name in INPUT_GROUPS:
             self.slices[name] = slice(start, start + sizes[name])
@@ -136,7 +137,7 @@ class ReducedModel:
 
     def __init__(self, model: Model, cutoff_hz: float, outputs: list[OutputRow], motor_node: int = 0,
                  load_node: int | None = None, defect_bearings: tuple[str, ...] = (),
-                 couplings: tuple[tuple[str, int], ...] = ()):
+                 couplings: tuple = ()):
         self.model = model
         n, cfg = model.n_dof, model.config
         w2, phi = scipy.linalg.eigh(model.K, model.M)
@@ -168,10 +169,10 @@ class ReducedModel:
             S, H = model.bearing_point_matrix(name)
             B[:, bc + 2 * i:bc + 2 * i + 2] = (S[:2] - H[:2]).T
         cc = lay.slices["coupling"].start
-        for i, (shaft, node) in enumerate(self.couplings):     # x, y, theta_x, theta_y of the coupling node
+        for i, (shaft, node, patterns) in enumerate(self.couplings):    # on x, y, theta_x, theta_y of the node
             d = model.dofs.node_dofs(shaft, node)
-            for j, dof in enumerate((d[0], d[1], d[3], d[4])):
-                B[dof, cc + 4 * i + j] = 1.0
+            for j, pattern in enumerate(patterns):
+                B[[d[0], d[1], d[3], d[4]], cc + 3 * i + j] = pattern
         ratio = model.train.speed_ratio
         s_load = load_shaft(model)
         in_dof, load_dof = torque_dofs(model, motor_node, load_node)

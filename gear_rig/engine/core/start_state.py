@@ -49,3 +49,11 @@ def steady_start(engine, speed: float, accel: float, phi: np.ndarray, direction:
     a = np.vstack([dc[None, :].astype(complex)] + parts)
     z, y = engine._sys.harmonic_response(np.concatenate(mus), a)
     return z, f0[0, engine._fb_cols].copy(), np.concatenate(mus), y
+
+
+def harmonic_index(shaft: int, order: int) -> int:
+    """The index, among `steady_start`'s harmonics (its mu), of a shaft's signed order (|order| < STEADY_GRID / 2)."""
+    N = STEADY_GRID
+    if not 0 < abs(order) < N // 2:
+        raise ValueError(f"order must be nonzero with |order| < {N // 2}, got {order!r}")
+    return 1 + shaft * (N - 1) + (order - 1 if order > 0 else N + order - 1)

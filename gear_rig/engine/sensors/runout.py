@@ -1,9 +1,9 @@
 """Proximity-probe runout in the engine: each probe at a bearing reads its shaft's probe-track runout (the instance's
 `TrackRunout`, gear_rig/model/variability/instance.py) on top of the journal's motion relative to the housing, before
 its noise and anti-alias filter (the runout is in the gap the probe measures). A probe looking along direction psi
-(x: 0, y: pi/2) at its shaft turned by phi reads r(psi - phi):
-    r(psi - phi) = sum_k a_k cos(k (psi - phi)) + b_k sin(k (psi - phi)),
-evaluated per block from the shaft's rigid angle (its cosine and sine, harmonics by the angle-addition recurrence).
+(x: 0, y: pi/2) at its shaft turned by phi reads r(psi - phi). Per sample that is a look-up: r is tabulated over one
+revolution of the track at TABLE_POINTS points and interpolated linearly (the tracks hold orders up to 8, so the
+interpolation is within 3e-4 of the highest order's amplitude), in a compiled kernel (`runout_rows`).
 Probes elsewhere (a body or shaft node) and the z direction read none.
 """
 
@@ -13,14 +13,38 @@ import math
 
 import numpy as np
 
+from gear_rig.engine.base.jit import njit
+
+TABLE_POINTS = 1024
+
+
+@njit(refcount=False)
+def runout_rows(phi, shaft, psi_rev, table, out):
+    """out[k, j] = table[j] at the track angle (psi_j - phi[k, shaft_j]) / 2 pi (revolutions, periodic), linear
+    between its TABLE_POINTS points (table[j] holds TABLE_POINTS + 1 values: the first repeated at the end)."""
+    n = phi.shape[0]
+    m = table.shape[1] - 1
+    inv = 1.0 / (2.0 * math.pi)
+    for k in range(n):
+        for j in range(shaft.shape[0]):
+            u = psi_rev[j] - phi[k, shaft[j]] * inv
+            u -= math.floor(u)
+            x = u * m
+            i = int(x)
+            if i >= m:
+                i = m - 1
+            f = x - i
+            out[k, j] = table[j, i] + f * (table[j, i + 1] - table[j, i])
+
 
 class ProbeRunout:
     """The runout of the sensor rows that are proximity probes at a bearing with a drawn track."""
 
     def __init__(self, model, sensor_channel_specs, shaft_names, tracks: dict):
         bearings = {b.name: b for b in model.config.bearings}
-        rows, shafts, coef = [], [], []
+        rows, shafts, psi, tables, coef = [], [], [], [], []
         directions = {}
+        grid = 2 * math.pi * np.arange(TABLE_POINTS + 1) / TABLE_POINTS
         for i, spec in enumerate(sensor_channel_specs):
             # a spec appears once per direction, in order: count which direction this row is
             seen = directions.setdefault(spec.name, 0)
@@ -31,40 +55,38 @@ class ProbeRunout:
             track = tracks.get(spec.location)
             if track is None:
                 continue
-            psi = 0.0 if d == "x" else 0.5 * math.pi
-            # r(psi - phi) = sum_k A_k cos(k phi) + B_k sin(k phi)
-            a, b = np.asarray(track.cos_m), np.asarray(track.sin_m)
-            k = np.arange(1, len(a) + 1)
             rows.append(i)
             shafts.append(shaft_names.index(bearings[spec.location].shaft))
-            coef.append((a * np.cos(k * psi) + b * np.sin(k * psi), a * np.sin(k * psi) - b * np.cos(k * psi)))
+            psi.append(0.0 if d == "x" else 0.25)
+            tables.append(track.radius_m(grid))
+            # r(psi - phi) = sum_k A_k cos(k phi) + B_k sin(k phi) (for the start state's harmonics)
+            a, b = np.asarray(track.cos_m), np.asarray(track.sin_m)
+            k = np.arange(1, len(a) + 1)
+            ang = 2 * math.pi * psi[-1] * k
+            coef.append((a * np.cos(ang) + b * np.sin(ang), a * np.sin(ang) - b * np.cos(ang)))
         self.rows = np.asarray(rows, dtype=np.intp)
-        self.orders = max((len(c[0]) for c in coef), default=0)
-        K = self.orders
-        # per shaft: the columns (rows of this object) it drives and their coefficients [2 K, columns] against the
-        # harmonics [cos phi .. cos K phi, sin phi .. sin K phi]
-        self._groups = []
-        for s in sorted(set(shafts)):
-            cols = [j for j, sh in enumerate(shafts) if sh == s]
-            m = np.zeros((2 * K, len(cols)))
-            for c, j in enumerate(cols):
-                A, B = coef[j]
-                m[:len(A), c], m[K:K + len(B), c] = A, B
-            self._groups.append((s, np.asarray(cols, dtype=np.intp), m))
+        self._shaft = np.asarray(shafts, dtype=np.int64)
+        self._psi = np.asarray(psi, dtype=float)
+        self._table = np.ascontiguousarray(np.array(tables).reshape(len(rows), TABLE_POINTS + 1))
+        self._coef = coef
 
     @property
     def active(self) -> bool:
         return len(self.rows) > 0
 
-    def values(self, cos: np.ndarray, sin: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """Runout [n, rows] (m) of a block with cos / sin of the shaft angles [n, shafts] into out."""
-        n, K = cos.shape[0], self.orders
-        h = np.empty((2 * K, n))                # harmonics, one contiguous row each
-        for s, cols, m in self._groups:
-            c1, s1 = np.ascontiguousarray(cos[:, s]), np.ascontiguousarray(sin[:, s])
-            h[0], h[K] = c1, s1
-            for k in range(1, K):               # cos (k+1) phi, sin (k+1) phi by angle addition
-                np.subtract(h[k - 1] * c1, h[K + k - 1] * s1, out=h[k])
-                np.add(h[K + k - 1] * c1, h[k - 1] * s1, out=h[K + k])
-            out[:, cols] = h.T @ m
+    def add_steady(self, level: np.ndarray, phi0: np.ndarray, harmonic_index) -> None:
+        """Add the runout to the start state's harmonic levels of the sensor rows: level[h, sensor row] of
+        x_k = sum_h level_h mu_h^k (gear_rig.engine.core.start_state), harmonic_index(shaft, order) the index h of a
+        shaft's signed order; phi0: the shaft angles at the first sample. cos(k phi) = (e^{ik phi} + e^{-ik phi}) / 2,
+        so order +k carries (A - iB) / 2 e^{ik phi0} and order -k its conjugate."""
+        for j, (row, s) in enumerate(zip(self.rows, self._shaft, strict=True)):
+            A, B = self._coef[j]
+            for k in range(1, len(A) + 1):
+                c = 0.5 * (A[k - 1] - 1j * B[k - 1]) * np.exp(1j * k * phi0[s])
+                level[harmonic_index(int(s), k), row] += c
+                level[harmonic_index(int(s), -k), row] += np.conj(c)
+
+    def values(self, phi: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """Runout [n, rows] (m) of a block with the shaft angles phi [n, shafts] (rad) into out (C-contiguous)."""
+        runout_rows(np.ascontiguousarray(phi), self._shaft, self._psi, self._table, out)
         return out

@@ -5,9 +5,10 @@ residual unbalance U_per = G m / Omega_max (kg m, G in m/s here; in the standard
 with m in kg and n in rpm), i.e. a mass-centre eccentricity e_per = G / Omega_max. A balanced rotor keeps some fraction
 of it: here a uniform fraction in [fraction_low, fraction_high] of U_per, at a uniform random angle (a balancing
 machine's residual has no preferred angle). ISO 21940-11 allocates U_per to the correction planes; this model puts a
-rotor's residual on its rigid bodies (gears and disks, where the engine has unbalance inputs), each body's share
-proportional to its mass and at its own random angle, so a rotor with two bodies has a static and a couple residual.
-The rotor mass is its shaft's plus its bodies'. Each rotor (shaft) is one balanced assembly.
+rotor's whole residual, as a static unbalance, on its heaviest rigid body (the gear or disk nearest its mass centre,
+where the engine has unbalance inputs; one body per rotor keeps the engine's input columns at one pair per shaft). A
+short, stiff gear rotor's couple residual adds little to its 1x on the housing beside the static one. The rotor mass
+is its shaft's plus its bodies'. Each rotor (shaft) is one balanced assembly.
 """
 
 from __future__ import annotations
@@ -50,8 +51,6 @@ def draw_residual_unbalance(config, speed_ratio: dict, spec, rng: np.random.Gene
             continue
         mass = shaft_mass_kg(shaft) + sum(b.mass_kg for b in own)
         u_res = fraction * permissible_unbalance_kg_m(spec.grade_mm_s, mass, omega_in * abs(speed_ratio[shaft.name]))
-        body_mass = sum(b.mass_kg for b in own)
-        for b in own:
-            share = b.mass_kg / body_mass if body_mass > 0 else 1.0 / len(own)
-            out.append(ResidualUnbalance(b.name, share * u_res, float(rng.uniform(0.0, 2.0 * math.pi))))
+        heaviest = max(own, key=lambda b: b.mass_kg)       # (the first of equals, in config order)
+        out.append(ResidualUnbalance(heaviest.name, u_res, float(rng.uniform(0.0, 2.0 * math.pi))))
     return tuple(out)
