@@ -1,7 +1,8 @@
 """The figures of docs/variability.md: what the built-in CM gearbox (config/cm_rig.yaml) shows, healthy and with a
 fault, from the engine directly (the same samples `gear-rig simulate` writes).
 
-  .venv/bin/python scripts/unit_variability.py [--part tsa|onex|start|hunting|misalignment|all] [--fs 20000]
+  .venv/bin/python scripts/unit_variability.py [--part tsa|onex|start|hunting|misalignment|numbering|all]
+                                               [--fs 20000]
 
 - tsa: healthy runs of one unit (instance 0) with run seeds 0..7 at 1500 and 3000 rpm, 200 and 800 N m: the RMS of
   an 8-revolution TSA of shaft1 (acc_b1a.x, revolutions 5-12) and its spread over the run seeds (coefficient of
@@ -13,7 +14,8 @@ fault, from the engine directly (the same samples `gear-rig simulate` writes).
 - hunting: a 2 mm spall on gear1 tooth 3: FM4 of shaft1's and shaft2's TSA (acc_b1a.x, 2 s), healthy and faulty, on
   the CM rig (22:47, 23:61) and on the paper's rig (23:46, 21:63);
 - misalignment: the 2x velocity on the housing at b1a with the instance's healthy alignment and with coupling
-  misalignment faults of 0.1, 0.3 and 0.6 mm parallel offset, at 200 and 800 N m.
+  misalignment faults of 0.1, 0.3 and 0.6 mm parallel offset, at 200 and 800 N m;
+- numbering: where a 2 mm spall on a tooth peaks in its shaft's TSA against where that tooth meshes.
 """
 
 from __future__ import annotations
@@ -130,13 +132,37 @@ def part_misalignment(model, fs):
               f"{row[0]:.3f}, parallel 0.1 / 0.3 / 0.6 mm {row[1]:.3f} / {row[2]:.3f} / {row[3]:.3f}")
 
 
+def part_numbering(model, fs):
+    """Where a 2 mm spall on tooth k peaks in its shaft's TSA against where tooth k meshes (revolutions after the
+    first detected tacho pulse, one input turn in)."""
+    from gear_rig.cm import difference_signal
+    from gear_rig.model.geartrain import tooth_mesh_angles_rad
+    cfg, spr = model.config, 1024
+    for gear, teeth in (("gear1", (3, 14)), ("gear2", (5, 30))):
+        shaft = cfg.gear(gear).shaft
+        ratio = model.train.speed_ratio[shaft]
+        orders = [g.teeth for g in cfg.gears if g.shaft == shaft]
+        for tooth in teeth:
+            f = {"tooth_defects": [{"gear": gear, "tooth": tooth, "kind": "spall", "size_mm": 2.0}]}
+            rec = run(model, fs, 1.5, 1500, 800, faults=f)
+            avg, _ = shaft_tsa(rec, fs, "acc_b1a.x", abs(ratio), spr=spr)
+            d = difference_signal(avg, orders)
+            energy = np.convolve(np.r_[d, d] ** 2, np.ones(16) / 16, mode="same")[spr // 2:spr // 2 + spr]
+            peak = ((np.argmax(energy) + spr // 2) % spr) / spr
+            angle = tooth_mesh_angles_rad(cfg, model.train, gear, tooth)["mesh12"] / (2 * math.pi)
+            meshes = ((angle - ratio) if ratio > 0 else (ratio - angle)) % 1.0
+            print(f"numbering {gear} tooth {tooth:2d} ({shaft}, {'ccw' if ratio > 0 else 'cw'}): meshes at "
+                  f"{meshes:.3f} rev of the TSA, the spall's TSA peaks at {peak:.3f} rev")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--part", default="all", choices=("tsa", "onex", "start", "hunting", "misalignment", "all"))
+    ap.add_argument("--part", default="all",
+                    choices=("tsa", "onex", "start", "hunting", "misalignment", "numbering", "all"))
     ap.add_argument("--fs", type=float, default=20_000.0)
     args = ap.parse_args()
     model = assemble(load_config(ROOT / "config" / "cm_rig.yaml"))
-    parts = ("tsa", "onex", "start", "hunting", "misalignment") if args.part == "all" else (args.part,)
+    parts = ("tsa", "onex", "start", "hunting", "misalignment", "numbering") if args.part == "all" else (args.part,)
     for part in parts:
         if part == "hunting":
             part_hunting(args.fs)
