@@ -168,3 +168,30 @@ def test_a_tooth_fault_lands_on_its_tooth_in_the_tsa(cm, gear, teeth):
         assert abs((peak - predicted + 0.5) % 1.0 - 0.5) < pitch, (peak, predicted)
     (p1, q1), (p2, q2) = found          # and two teeth are as far apart as their numbers say
     assert abs(((p2 - p1) - (q2 - q1) + 0.5) % 1.0 - 0.5) < 0.2 * pitch
+
+
+def test_a_units_day_does_not_depend_on_how_the_run_is_cut_into_blocks(cm):
+    """The day's conditions act at fixed sample indices (mesh conditions every 50 ms, the set points per sample), so
+    a run cut into odd blocks gives the samples of one long step, to rounding."""
+    def samples(blocks):
+        e = Engine(cm, EngineSettings(sample_rate_hz=FS, initial_speed_rad_s=2000 * RPM, initial_torque_n_m=300.0,
+                                      instance_seed=4), seed=9)
+        e.output_thread = False
+        return np.vstack([e.step(n).data.copy() for n in blocks])
+    one = samples([3000])
+    cut = samples([37, 463, 1500, 1, 999])
+    scale = np.max(np.abs(one), axis=0) + 1e-300
+    assert np.max(np.abs(one - cut) / scale) < 1e-9
+
+
+def test_the_oil_warms_the_meshes_conditions_over_a_long_run(cm):
+    from gear_rig.engine.mesh.conditions import MeshConditions
+    from gear_rig.model.variability import draw_run
+    v = cm.config.variability
+    run_ = draw_run(v, 0)
+    mc = MeshConditions(cm, [0, 1], v.oil, run_, FS)
+    assert mc.next_update(0) == mc.interval == round(0.05 * FS) and mc.due(0) and not mc.due(1)
+    (s0, d0, b0), (s1, d1, b1) = mc.at(0), mc.at(int(3600 * FS))
+    assert run_.oil_temperature_c(3600.0) > run_.oil_temperature_c(0.0) + 5     # an hour's warm-up
+    assert np.all(d1 < d0) and np.all(s1 < s0) and np.all(b1 < b0)           # thinner oil, softer steel, less play
+    assert all(np.array_equal(x, y) for x, y in zip(mc.at(mc.interval - 1), mc.at(0), strict=True))   # held
