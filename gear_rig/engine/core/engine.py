@@ -94,7 +94,7 @@ class Engine:
         self.extra_first, self._mesh_force_rows = layout.extra_first, layout.mesh_force_rows
         self.chain = SensorChain(self.sensor_channel_specs, st.sample_rate_hz, seed)
         self._faults = Faults()
-        self._coupling, self._couplings = self._coupling_for(self._faults)
+        self._coupling, self._couplings = self.unit.coupling_for(self.base_model, self._faults, self.shaft_names)
         self.inputs = InputBuilder(model, self._faults, self.contact.meshes,
                                    residual_unbalance=self.unit.instance.unbalance, coupling=self._coupling)
         self.runout = self.unit.probe_runout(model, self.sensor_channel_specs, self.shaft_names)
@@ -148,24 +148,6 @@ class Engine:
         self._bearing_cols = lay.columns(["bearing"])
         obs0 = self.n_published
         self._obs_rows = np.arange(obs0, obs0 + 2 * self.contact.n_meshes)
-
-    def _coupling_for(self, faults):
-        """(InputBuilder's coupling spec or None, the reduction's coupling nodes) of the drive coupling's
-        misalignment: a `coupling_misalignment` fault's, else the instance's healthy one (docs/variability.md)."""
-        cfg = self.base_model.config
-        if faults.coupling_misalignment:
-            m = faults.coupling_misalignment[0].misalignment(cfg)
-        else:
-            m = self.unit.instance.misalignment
-        if m is None or m.is_zero:
-            return None, ()
-        from gear_rig.model.coupling_misalignment import load_patterns
-        from gear_rig.model.excitation import load_shaft
-        motor = cfg.drive.motor
-        node = motor.node if motor is not None and motor.node is not None else self.settings.motor_node
-        per_load = abs(self.base_model.train.speed_ratio[load_shaft(self.base_model)])
-        return (self.shaft_names.index(cfg.drive.shaft), m, per_load), ((cfg.drive.shaft, int(node),
-                                                                          load_patterns(m)),)
 
     def _system(self, speed: float):
         return self._cache.get(speed)
@@ -252,7 +234,7 @@ class Engine:
         faults = faults.resolved(self.base_model)
         defect_bearings = tuple(b.name for b in self.base_model.config.bearings
                                 if any(d.bearing == b.name for d in faults.bearing_defects))
-        coupling, couplings = self._coupling_for(faults)
+        coupling, couplings = self.unit.coupling_for(self.base_model, faults, self.shaft_names)
         if (faults.bearing_stiffness_loss != self._faults.bearing_stiffness_loss
                 or defect_bearings != self._defect_bearings or couplings != self._couplings):
             # a new reduction: stiffness loss changes the model, a defect bearing adds input columns

@@ -4,7 +4,8 @@
 clearances) and the run (gear_rig/model/variability/run.py: oil temperature over the run, set-point offsets and
 wander), and gives each mechanism its part:
   the model         the bearings' stiffness at their operating clearance (gear_rig/model/variability/apply.py)
-  the inputs        the residual unbalance on the bodies; the coupling's loads (core/inputs.py)
+  the inputs        the residual unbalance on the bodies; the coupling's loads (core/inputs.py; `coupling_for`:
+                    the instance's alignment, or a coupling_misalignment fault's)
   the drive         the speed and load set points the run holds (`speed_factor`, `load_factor`)
   the meshes        tooth stiffness, damping and backlash of the oil temperature (engine/mesh/conditions.py)
   the probes        the track runout (engine/sensors/runout.py)
@@ -25,6 +26,7 @@ class UnitDay:
 
     def __init__(self, model, settings, seed: int):
         cfg = model.config
+        self.motor_node = settings.motor_node
         self.variability = cfg.variability if getattr(settings, "variability", True) else None
         v = self.variability
         self.fs = float(settings.sample_rate_hz)
@@ -67,3 +69,20 @@ class UnitDay:
         from gear_rig.engine.sensors.runout import ProbeRunout
         runout = ProbeRunout(model, sensor_channel_specs, shaft_names, self.instance.runout)
         return runout if runout.active else None
+
+    def coupling_for(self, model, faults, shaft_names):
+        """(InputBuilder's coupling spec or None, the reduction's coupling entries) of the drive coupling's
+        misalignment: a `coupling_misalignment` fault's, else the instance's healthy one (None: aligned)."""
+        cfg = model.config
+        if faults.coupling_misalignment:
+            m = faults.coupling_misalignment[0].misalignment(cfg)
+        else:
+            m = self.instance.misalignment
+        if m is None or m.is_zero:
+            return None, ()
+        from gear_rig.model.coupling_misalignment import load_patterns
+        from gear_rig.model.excitation import load_shaft
+        motor = cfg.drive.motor
+        node = motor.node if motor is not None and motor.node is not None else self.motor_node
+        per_load = abs(model.train.speed_ratio[load_shaft(model)])
+        return (shaft_names.index(cfg.drive.shaft), m, per_load), ((cfg.drive.shaft, int(node), load_patterns(m)),)
