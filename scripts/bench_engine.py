@@ -2,7 +2,9 @@
 the same run: the default rig (contact meshes, housing, 52 channels) steady at 3000 rpm and 100 N m with every channel
 and with the example dataset's 5 channels (config/datasets/example.yaml), a 2 s run-up 0 -> 6000 rpm (in a new process:
 its speed-grid systems are built during the run; and "warm", after a first run-up in the same process, as a fleet
-worker runs it), and config/motor_rig.yaml (speed loop, ripple, two encoders), plus the cold start to the first block.
+worker runs it), config/motor_rig.yaml (speed loop, ripple, two encoders) and config/cm_rig.yaml (the runs' built-in
+rig since issue 21: motor drive, hunting teeth, a unit's variability; its RTF against the paper rig's is printed),
+plus the cold start to the first block.
 
 Every case runs in its own process (a new process per repetition, best of --repeat), alternating between this tree
 and the baseline, a `git archive` of --baseline (default 209ac03, the commit before issue 22; "" = none) into a
@@ -155,6 +157,7 @@ def main() -> None:
     args = ap.parse_args()
     default = str(REPO / "config" / "three_shaft_rig.yaml")
     motor = str(REPO / "config" / "motor_rig.yaml")
+    cm = str(REPO / "config" / "cm_rig.yaml")
     load0 = os.getloadavg()
     print(f"{os.cpu_count()} cores, load average {load0[0]:.1f} {load0[1]:.1f} {load0[2]:.1f}; best of {args.repeat}, "
           f"{args.seconds:g} simulated s per run; baseline: {args.baseline or 'none'}")
@@ -171,7 +174,8 @@ def main() -> None:
                      ("default rig, 5 channels", default, False, FIVE, False),
                      ("0-6000 rpm, new process", default, True, None, False),
                      ("0-6000 rpm, warm", default, True, None, True),
-                     ("motor rig, all channels", motor, False, None, False)]
+                     ("motor rig, all channels", motor, False, None, False),
+                     ("CM gearbox, all channels", cm, False, None, False)]
             steady = {}
             for label, rig, ramp, channels, warm in cases:
                 cfg = {"rig": rig, "fs": fs, "seconds": args.seconds, "ramp": ramp, "channels": channels,
@@ -183,6 +187,8 @@ def main() -> None:
                 cols = (f"{old['rtf']:9.1f} {old['cpu_ms']:9.1f} {new['rtf'] / old['rtf']:6.2f} "
                         f"{old['cpu_ms'] / new['cpu_ms']:6.2f}") if old else f"{'':9} {'':9} {'':6} {'':6}"
                 extra = ""
+                if rig == cm:
+                    extra = f"  {new['rtf'] / steady[default]['rtf']:.2f} x the paper rig's RTF"
                 if ramp:
                     ref = steady[default]
                     extra = (f"  {new['systems']} systems ({new['builds']} built, {new['build_ms']:.0f} ms CPU); "

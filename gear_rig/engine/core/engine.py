@@ -29,7 +29,8 @@ from gear_rig.engine.core.reduction import relayout_inputs, rigid_inertia_kg_m2
 from gear_rig.engine.core.scan import numpy_scan
 from gear_rig.engine.core.schedule import SystemCache, auto_spacing_rad_s
 from gear_rig.engine.core.selection import select
-from gear_rig.engine.core.start_state import steady_start
+from gear_rig.engine.core.start_state import harmonic_index, steady_start
+from gear_rig.engine.core.unit import UnitDay
 from gear_rig.engine.drive.ideal import Drive
 from gear_rig.engine.faults import Faults
 from gear_rig.engine.mesh.contact import MeshContact
@@ -45,8 +46,13 @@ class Engine:
 
     def __init__(self, model, settings: EngineSettings | None = None, seed: int = 0):
         jit.warn_if_slow()
-        self.base_model, self.settings = model, settings or EngineSettings()
+        self.settings = settings or EngineSettings()
         st = self.settings
+        self.unit = UnitDay(model, st, seed)        # the instance and its day (docs/variability.md)
+        geometry_model, model = model, self.unit.model     # (the same gears: the mesh tables are shared by both)
+        self.base_model = model
+        speed0 = st.initial_speed_rad_s * self.unit.speed_offset()
+        torque0 = st.initial_torque_n_m * (float(self.unit.load_factor(0, 1)[0]) if self.unit.varies_load else 1.0)
         self.dt = 1.0 / st.sample_rate_hz
         self.sensors = st.sensors if st.sensors is not None else default_sensors(model, st.sample_rate_hz)
         cfg = model.config
@@ -55,7 +61,7 @@ class Engine:
         self.direction0 = float(cfg.drive.direction)
         self._seed = seed
         self.output_thread = True       # a chunk's outputs on the second core (gear_rig/engine/core/pipeline.py)
-        self.contact = MeshContact(model, st, self.shaft_names)
+        self.contact = MeshContact(geometry_model, st, self.shaft_names)
         ratios = [model.train.speed_ratio[s] for s in self.shaft_names]
         self.controlled = cfg.drive.kind == "motor"
         if self.controlled:
@@ -65,16 +71,19 @@ class Engine:
                       else load_shaft(model))
             self.drive = ControlledDrive(cfg.drive, ratios, st.sample_rate_hz, rigid_inertia_kg_m2(model),
                                          model.train.speed_ratio[s_load], self.shaft_names.index(s_load),
-                                         st.initial_speed_rad_s, st.initial_torque_n_m, self.direction0,
+                                         speed0, torque0, self.direction0,
                                          np.random.SeedSequence(seed, spawn_key=(12, 0)),
                                          phase_rates=self.contact.phase_rates, phase_periods=self.contact.phase_periods,
                                          phase_offsets=self.contact.phase_offsets,
-                                         input_shaft=self.shaft_names.index(cfg.drive.shaft))
+                                         input_shaft=self.shaft_names.index(cfg.drive.shaft),
+                                         command_rad_s=st.initial_speed_rad_s)
+            if self.unit.varies_speed:      # the set point the run holds: the command times the run's factor
+                self.drive.setpoint_factor = self.unit.speed_factor
         else:
             self.drive = Drive(ratios, st.sample_rate_hz, st.motor_time_constant_s, st.max_accel_rad_s2,
-                               st.initial_speed_rad_s, phase_rates=self.contact.phase_rates,
+                               speed0, phase_rates=self.contact.phase_rates,
                                phase_periods=self.contact.phase_periods, phase_offsets=self.contact.phase_offsets)
-            self.drive.command = st.initial_speed_rad_s
+            self.drive.command = speed0
         self._torque = (0, float(st.initial_torque_n_m), float(st.initial_torque_n_m), 0)  # (k0, from, to, samples)
         layout = build_outputs(model, st, self.sensors, self.shaft_names, self.contact.meshes, self.controlled, seed)
         self.output_rows, self.all_channels = layout.rows, layout.channels
@@ -88,7 +97,21 @@ class Engine:
         self._plan = make_plan(sel, layout.n_ideal, layout.n_sensor_rows, [e[0] for e in sel.encoders])
         self.chain = SensorChain(self.sensor_channel_specs, st.sample_rate_hz, seed, keep=sel.sensor_rows)
         self._faults = Faults()
-        self.inputs = InputBuilder(model, self._faults, self.contact.meshes)
+        self._coupling, self._couplings = self.unit.coupling_for(self.base_model, self._faults, self.shaft_names)
+        self.inputs = InputBuilder(model, self._faults, self.contact.meshes,
+                                   residual_unbalance=self.unit.instance.unbalance, coupling=self._coupling)
+        self.runout = self.unit.probe_runout(model, self.sensor_channel_specs, self.shaft_names)
+        self._runout_y = self._runout_kept = None       # the kept probe rows' columns in a chunk's products
+        if self.runout is not None:
+            where = {int(r): j for j, r in enumerate(sel.sensor_rows)}
+            kept = [j for j, r in enumerate(self.runout.rows) if int(r) in where]
+            if kept:
+                self._runout_kept = np.asarray(kept, dtype=np.intp)
+                self._runout_y = self._plan.sensor_y0 + np.array([where[int(self.runout.rows[j])] for j in kept],
+                                                                 dtype=np.intp)
+        self.mesh_conditions = self.unit.mesh_conditions(model, self.contact.meshes)
+        if self.mesh_conditions is not None:
+            self.contact.set_conditions(*self.mesh_conditions.at(0))
         self.seed = seed
         self._defect_bearings: tuple[str, ...] = ()
         self.bearing_defects = None          # BearingDefectSet of the faults' localized bearing defects
@@ -117,7 +140,7 @@ class Engine:
         st = self.settings
         self.model = model
         self.reduced = shared.reduction(model, st.cutoff_hz, self.output_rows, st.motor_node, st.load_node,
-                                        self._defect_bearings)
+                                        self._defect_bearings, self._couplings)
         lay = self.reduced.layout
         self.bearing_loads = (BearingLoads(model, self.reduced.B[:, lay.slices["torque"].start], self._defect_bearings)
                               if self._defect_bearings else None)
@@ -189,6 +212,8 @@ class Engine:
             raise ConfigError(f"speed command must be finite, got {rad_s!r}")
         if not (math.isfinite(ramp_s) and ramp_s >= 0):
             raise ConfigError(f"ramp_s must be a finite number >= 0, got {ramp_s!r}")
+        if not self.controlled:     # an ideal drive holds the run's set-point offset (a motor drive: its loop)
+            rad_s = rad_s * self.unit.speed_offset()
         self.drive.set_command(self.sample_index, float(rad_s), float(ramp_s))
         if abs(rad_s - self._sys.input_speed_rad_s) > self.speed_spacing_rad_s:
             self._cache.prefetch_path(self._sys.input_speed_rad_s, float(rad_s))    # the run-up's systems
@@ -231,12 +256,14 @@ class Engine:
             faults = faults.resolved(self.base_model)
         defect_bearings = tuple(b.name for b in self.base_model.config.bearings
                                 if any(d.bearing == b.name for d in faults.bearing_defects))
+        coupling, couplings = self.unit.coupling_for(self.base_model, faults, self.shaft_names)
         if (faults.bearing_stiffness_loss != self._faults.bearing_stiffness_loss
-                or defect_bearings != self._defect_bearings):
+                or defect_bearings != self._defect_bearings or couplings != self._couplings):
             # a new reduction: stiffness loss changes the model, a defect bearing adds input columns
             if self._pending is None:   # the state is mapped to the new model at the next step (needs u_k)
                 self._pending = (self._sys, self.reduced, self._z.copy())
             self._defect_bearings = defect_bearings
+            self._couplings = couplings
             self._set_reduced(shared.worn_model(self.base_model, faults))
             self._sys = self._system(self._sys.input_speed_rad_s)
             self._origin = self.sample_index
@@ -251,7 +278,9 @@ class Engine:
             self._load_interval = -1
         self.contact.set_faults(faults, *(mesh_tables or (None, None)))
         self._faults = faults
-        self.inputs = InputBuilder(self.model, faults, self.contact.meshes)
+        self._coupling = coupling
+        self.inputs = InputBuilder(self.model, faults, self.contact.meshes,
+                                   residual_unbalance=self.unit.instance.unbalance, coupling=coupling)
 
     def shaft_speeds_rad_s(self) -> dict:
         w = self.input_speed_rad_s
@@ -304,6 +333,8 @@ class Engine:
                 if trend:   # speeding up or slowing down: have the next grid system built ahead of time
                     self._cache.prefetch(sys.input_speed_rad_s + math.copysign(self.speed_spacing_rad_s, trend))
             end = min(total, pos + S - rel % S, pos + CHUNK_SAMPLES)
+            if self.mesh_conditions is not None:     # a chunk ends where the day's mesh conditions change
+                end = min(end, pos + self.mesh_conditions.next_update(absolute) - absolute)
             plan.append((pos, end, sys, switch))
             pos = end
         return plan
@@ -354,6 +385,9 @@ class Engine:
                     futures.pop(("w", i)).result()
                 else:
                     inputs(i)
+                mc = self.mesh_conditions
+                if mc is not None and mc.due(self.sample_index + pos):     # the day's mesh conditions
+                    contact.set_conditions(*mc.at(self.sample_index + pos))
                 if nmc:
                     contact.scan(sys, parts[sys], W, Pobs, theta[pos:end], delta[pos:end], ddelta[pos:end], self._z,
                                  self._dF, self._active, X, dF, F, self.contact_stats)
@@ -406,6 +440,8 @@ class Engine:
         n, plan, sel = end - pos, self._plan, self.selection
         Y = self._buffer(f"Y{slot}", (n, plan.width))
         run_products(X, parts, Y)
+        if self._runout_y is not None:      # the probe tracks' runout, in the gap the probes measure
+            Y[:, self._runout_y] += self._runout[pos:end][:, self._runout_kept]
         out = data[pos:end]
         if len(sel.ideal_cols):
             out[:, sel.ideal_cols] = Y[:, plan.ideal_y]
@@ -443,7 +479,8 @@ class Engine:
         shared by the engines of this model at the same operating point (gear_rig/engine/core/shared.py)."""
         st = self.settings
         key = (self._sys, speed, accel, phi.tobytes(), direction, cols.tobytes(), torque,
-               repr(self._faults.to_dict()), st.mesh_physics, st.mesh_fluctuation, st.tooth_errors, st.contact_loss)
+               repr(self._faults.to_dict()), st.mesh_physics, st.mesh_fluctuation, st.tooth_errors, st.contact_loss,
+               st.instance_seed, self.unit.variability is not None and self.seed)    # the unit and its day
         return shared.start_state(self.model, key,
                                   lambda: steady_start(self, speed, accel, phi, direction, cols, torque))
 
@@ -461,6 +498,8 @@ class Engine:
         theta = np.empty((n, self.contact.n_meshes))
         cos, sin = self._buffer("cos", (n, ns)), self._buffer("sin", (n, ns))
         torque = self._torque_at(k, n)
+        if self.unit.varies_load:           # the load the run holds: the command times the run's factor
+            torque = torque * self.unit.load_factor(k, n)
         if self.controlled:    # the rigid motion under the speed loop; the actual load torque (fluctuation, terms)
             speed, accel = self.drive.samples(k, n, phi, theta, cos, sin, load_torque=torque)
             torque = self.drive.load_torque
@@ -481,8 +520,14 @@ class Engine:
                 self._z, self._dF, mus, y = self._steady_start(float(speed[0]), float(accel[0]), phi[0],
                                                                float(direction[0]), base, float(torque[0]))
                 self._pending = None    # a bearing fault set before the first step: self._sys is its model already
-                self.chain.start_filters_steady(mus, y[:, self.n_ideal + self.selection.sensor_rows])
+                sensor_y = y[:, self.n_ideal:self.n_published]
+                if self.runout is not None:     # the probe tracks' runout is periodic in the shaft angles too
+                    sensor_y = sensor_y.copy()  # (y may be a start state shared with other engines)
+                    self.runout.add_steady(sensor_y, phi[0], harmonic_index)
+                self.chain.start_filters_steady(mus, sensor_y[:, self.selection.sensor_rows])
         self._twist = self._buffer("twist", (n, len(self._plan.twist_y))) if len(self._plan.twist_y) else None
+        if self._runout_y is not None:
+            self._runout = self.runout.values(phi, self._buffer("runout", (n, len(self.runout.rows))))
         self._dynamics(u, cols, speed, theta, data)
         drive_columns(self.selection, data, self.drive, self.encoders, self._twist, phi, speed)
         kinematic_columns(self.selection, data, k, self.dt, speed, self.drive.ratios, phi, self.tacho_shaft,

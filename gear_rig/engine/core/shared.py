@@ -7,10 +7,11 @@ the operating point, the worn model of a bearing-stiffness fault. Each is a dete
 a shared one gives the samples a fresh one gives, bit for bit; they are read-only once built. Kept per model (dropped
 with it) in bounded least-recently-used tables:
 
-  reduction    key: cut-off, the output rows (their bytes), motor and load node, defect bearings
+  reduction    key: cut-off, the output rows (their bytes), motor and load node, defect bearings, couplings
   system       key: the reduction, speed, sample period         (gear_rig/engine/core/schedule.py builds them)
   grid spacing key: the reduction, probe speed                  (its error-controlled speed grid)
-  start state  key: the system, the first sample's inputs, faults, mesh switches (gear_rig/engine/core/start_state.py)
+  start state  key: the system, the first sample's inputs, faults, mesh switches, the unit and its day
+               (gear_rig/engine/core/start_state.py)
   worn model   key: the bearing-stiffness losses
 
 The model must not change after its first engine (gear_rig's models are frozen dataclasses with read-only arrays).
@@ -79,12 +80,13 @@ def rows_key(rows) -> str:
     return h.hexdigest()
 
 
-def reduction(model, cutoff_hz: float, rows, motor_node: int, load_node, defect_bearings: tuple):
+def reduction(model, cutoff_hz: float, rows, motor_node: int, load_node, defect_bearings: tuple,
+              couplings: tuple = ()):
     """The ReducedModel of these arguments (gear_rig/engine/core/reduction.py), shared."""
     from gear_rig.engine.core.reduction import ReducedModel
-    key = (float(cutoff_hz), rows_key(rows), motor_node, load_node, tuple(defect_bearings))
+    key = (float(cutoff_hz), rows_key(rows), motor_node, load_node, tuple(defect_bearings), repr(couplings))
     return tables(model)["reduction"].get_or(
-        key, lambda: ReducedModel(model, cutoff_hz, rows, motor_node, load_node, defect_bearings))
+        key, lambda: ReducedModel(model, cutoff_hz, rows, motor_node, load_node, defect_bearings, couplings))
 
 
 def system(reduced, speed_rad_s: float, sample_period_s: float):

@@ -63,6 +63,7 @@ class MeshContact:
         self._work_npair = np.zeros(nm, dtype=np.int64)
         self._pair_rows = np.zeros((nm, kernels.MAX_PAIRS, 3), dtype=np.int64)     # the kernel's table-row cache
         self._pair_floor = np.full(nm, np.iinfo(np.int64).min, dtype=np.int64)
+        self._conditions = None          # (stiffness factor, damping factor, backlash change m) per contact mesh
         self.phase_rates = [t.phase_rate for t in self.tables]
         self.phase_periods = [float(t.period) for t in self.tables]
         self.phase_offsets = [t.phase_offset for t in self.tables]
@@ -73,6 +74,8 @@ class MeshContact:
         shafts = [s.name for s in self.model.config.shafts]
         self._driving_shaft = [shafts.index(self.model.config.gear(self.model.train.meshes[t.mesh].driving_gear).shaft)
                                for t in tables]
+        self._driven_shaft = [shafts.index(self.model.config.gear(self.model.train.meshes[t.mesh].driven_gear).shaft)
+                              for t in tables]
         return tables
 
     def set_faults(self, faults, tables=None, arrays=None) -> None:
@@ -86,7 +89,33 @@ class MeshContact:
         self.tables = tables
         self._arrays = stack_tables(tables) if arrays is None else arrays
         self._pair_floor[:] = np.iinfo(np.int64).min        # the cached table rows are the old tables'
+        if self._conditions is not None:
+            self.set_conditions(*self._conditions)
 
+    def set_conditions(self, stiffness_factor, damping_factor, backlash_change_m) -> None:
+        """The day's mesh conditions (gear_rig/engine/mesh/conditions.py): each contact mesh's tooth-pair stiffness
+        times stiffness_factor[j], its tooth damper times damping_factor[j], its backlash plus backlash_change_m[j]
+        (from the tables' values; the linear model's k_m and c_m stay, the contact feedback carries the difference).
+        A constant-stiffness contact mesh (one virtual pair of stiffness k_m) keeps its stiffness. Kept for the tables
+        a fault change builds."""
+        if not self.tables:
+            return
+        sf = np.asarray(stiffness_factor, dtype=float)
+        df = np.asarray(damping_factor, dtype=float)
+        db = np.asarray(backlash_change_m, dtype=float)
+        self._conditions = (sf, df, db)
+        a = self._arrays
+        if "ktab_base" not in a:
+            a["ktab_base"] = a["ktab"].copy()
+            rows = np.zeros(len(a["ktab"]), dtype=np.intp)
+            for j, t in enumerate(self.tables):
+                if t.model == 1:
+                    rows[a["kofs"][j]:a["kofs"][j] + len(t.k_tables)] = j
+            a["ktab_mesh"] = rows
+        np.multiply(a["ktab_base"], sf[a["ktab_mesh"]][:, None], out=a["ktab"])
+        for j, t in enumerate(self.tables):
+            a["mesh_f"][j, 5] = df[j]
+            a["mesh_f"][j, 2] = max(0.0, t.backlash_m + db[j])
 
     def delta_views(self, u: np.ndarray, cols: np.ndarray, layout) -> tuple[np.ndarray, np.ndarray]:
         """delta and delta_dot [n, contact meshes] from the active input columns (zeros if not active)."""
@@ -102,25 +131,42 @@ class MeshContact:
         return delta, ddelta
 
     def add_periodic_force(self, shaft, theta, torque_n_m, f, fb_cols) -> None:
-        """Start state: add the contact feedback linearised about the static mesh deflection, dF = (K(theta) - k_m)
-        p0 with K the ideal pairs' summed stiffness and p0 = F0 / k_m (the loaded transmission error of ideal
-        gears), for the meshes whose driving gear is on `shaft`, at that shaft's angles theta[N] (rad); other
-        shafts' angles are 0. shaft None: the constant part (zero: the mean of K is k_m). The tooth errors'
-        hunting-period part is left to the start transient (a few mesh periods)."""
+        """Start state: add the contact feedback linearised about the static mesh deflection,
+        dF = (K(theta) - k_m) p0 - sum_l k_l(theta) e_l(theta), K the summed stiffness of the pairs in contact,
+        p0 = F0 / k_m (the loaded transmission error of ideal gears) and e_l the pairs' separations (tooth errors).
+        Both parts are sums of functions of one shaft angle each: the pair stiffness and the driving gear's tooth
+        deviations follow the driving gear's shaft (its tooth in contact and the mesh phase are functions of that
+        shaft's angle), the driven gear's deviations follow the driven gear's shaft. So the meshes whose driving
+        gear is on `shaft` get (K - k_m) p0 - sum k e1, those whose driven gear is on it get - sum k e2, at that
+        shaft's angles theta[N] (rad; other shafts at 0). shaft None: the constant part (none: each shaft's
+        function carries its own mean). A damaged tooth's stiffness counts with its own gear's shaft (a pair of two
+        damaged teeth is linearised as the sum of the two)."""
         if shaft is None or not self.tables:
             return
         from gear_rig.model.excitation import mesh_excitations
         exc = mesh_excitations(self.model)
         for j, t in enumerate(self.tables):
-            if t.model != 1 or self._driving_shaft[j] != shaft:
+            if t.model != 1 or shaft not in (self._driving_shaft[j], self._driven_shaft[j]):
                 continue
             ratio = self.model.train.speed_ratio[self.model.config.shafts[shaft].name]
             phase = t.phase_rate / ratio * theta + t.phase_offset      # theta is this shaft's own angle
-            ideal = MeshTables(**{**t.__dict__, "v1": np.zeros_like(t.v1), "v2": np.zeros_like(t.v2),
-                                  "e1": np.zeros_like(t.e1), "e2": np.zeros_like(t.e2)})
-            K = ideal.pair_values(phase)[0].sum(axis=1)
             p0 = exc[t.mesh].force_per_load_torque_per_m * torque_n_m / t.stiffness_n_per_m
-            f[:, fb_cols[j]] += (K - t.stiffness_n_per_m) * p0
+            zero = dict(v1=np.zeros_like(t.v1), v2=np.zeros_like(t.v2), e1=np.zeros_like(t.e1),
+                        e2=np.zeros_like(t.e2))
+            scale = 1.0 if self._conditions is None else float(self._conditions[0][j])   # the day's stiffness
+            if shaft == self._driving_shaft[j]:
+                own = MeshTables(**{**t.__dict__, **zero, "v1": t.v1, "e1": t.e1})
+                k, e = own.pair_values(phase)
+                k = k * scale if scale != 1.0 else k
+                f[:, fb_cols[j]] += (k.sum(axis=1) - t.stiffness_n_per_m) * p0 - (k * e).sum(axis=1)
+            if shaft == self._driven_shaft[j]:
+                own = MeshTables(**{**t.__dict__, **zero, "v2": t.v2, "e2": t.e2})
+                k, e = own.pair_values(phase)
+                k = k * scale if scale != 1.0 else k
+                f[:, fb_cols[j]] -= (k * e).sum(axis=1)
+                if t.v2.any():
+                    ideal = scale * MeshTables(**{**t.__dict__, **zero}).pair_values(phase)[0].sum(axis=1)
+                    f[:, fb_cols[j]] += (k.sum(axis=1) - ideal) * p0
 
     def scan(self, sys, parts, W, P, theta, delta, ddelta, z, dF, active, X, dFout, Fout, stats) -> None:
         a = self._arrays
