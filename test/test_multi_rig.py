@@ -35,7 +35,7 @@ def test_a_host_runs_its_rigs_under_their_namespaces_and_exits_when_they_are_don
                           capture_output=True, text=True, timeout=300, cwd=REPO_ROOT)
     assert proc.returncode == 0, proc.stderr
     for i in range(3):
-        assert f"[rig{i}.sim]: three_shaft_rig: 3 channels at 5000 Hz" in proc.stderr, proc.stderr
+        assert f"[rig{i}.sim]: cm_rig: 3 channels at 5000 Hz" in proc.stderr, proc.stderr
     assert "3 rigs under /rig0 .. /rig2" in proc.stderr
 
 
