@@ -52,6 +52,8 @@ class EngineSettings:
     initial_torque_n_m: float = 0.0
     sensors: tuple | None = None
     instance_seed: int = 0
+    start_at_equilibrium: bool = True
+    channels: tuple | None = None
 
 
 @dataclass(frozen=True)
