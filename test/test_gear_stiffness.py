@@ -198,7 +198,7 @@ def test_contact_loss_zeroes_exactly_the_slices_and_profile_part_it_covers():
     lost2 = s < 0.2 * eps
     assert np.all(k2[lost2] == 0.0) and np.array_equal(k2[~lost2], healthy[~lost2])
     half_face = Tooth(contact_loss=[ContactLoss(0.0, 0.5, 0.8, 1.0)])
-    k3 = pair_stiffness_n_per_m(SPUR, s, half_face, n_slices=40)
+    k3 = pair_stiffness_n_per_m(SPUR, s, half_face, n_slices=40, coupling_length_m=0.0)     # independent slices
     assert np.allclose(k3[lost], 0.5 * healthy[lost], rtol=1e-12)
     # helical: the chip on the tip of half the face removes load only where those slices reach gear 1's tip
     sh = _path(HELICAL, 801)
@@ -209,6 +209,60 @@ def test_contact_loss_zeroes_exactly_the_slices_and_profile_part_it_covers():
     assert np.array_equal(kc[untouched], kh[untouched])
     assert np.all(kc[~untouched & (sh > 0.8 * e_h + 0.01) & (sh < e_h + 0.5 * e_b - 0.01)]
                   < kh[~untouched & (sh > 0.8 * e_h + 0.01) & (sh < e_h + 0.5 * e_b - 0.01)])
+    assert np.all(kc <= kh * (1 + 1e-12))          # the slices' coupling never makes a damaged tooth stiffer
+
+
+def test_an_elliptical_pit_takes_out_its_chord_of_the_contact_line_below_the_slice_width():
+    # spur, independent slices: at profile position xi the pit removes the share of the face its chord covers,
+    # W sqrt(1 - ((xi - xi_c) / (L / 2))^2) / b, resolved to 1 / (slices x SUBLINES) of the face
+    from gear_rig.model.gears.stiffness import SUBLINES
+    eps = SPUR.transverse_contact_ratio
+    s = (np.arange(2000) + 0.5) / 2000 * eps
+    healthy = pair_stiffness_n_per_m(SPUR, s)
+    for f0, f1 in ((0.3, 0.7), (0.49, 0.51)):                # 16 slices wide, and narrower than one slice (0.4)
+        pit = Tooth(contact_loss=[ContactLoss(f0, f1, 0.4, 0.6, shape="ellipse")])
+        k = pair_stiffness_n_per_m(SPUR, s, pit, n_slices=40, coupling_length_m=0.0)
+        x = (s / eps - 0.5) / 0.1
+        chord = (f1 - f0) * np.sqrt(np.clip(1.0 - x * x, 0.0, None))
+        assert np.allclose(1.0 - k / healthy, chord, atol=2.0 / (40 * SUBLINES))
+    # the broken corner: a quarter ellipse from the tip at the face end
+    corner = Tooth(contact_loss=[ContactLoss(0.0, 0.5, 0.8, 1.0, shape="corner")])
+    k = pair_stiffness_n_per_m(SPUR, s, corner, n_slices=40, coupling_length_m=0.0)
+    y = np.clip((1.0 - s / eps) / 0.2, 0.0, 1.0)
+    assert np.allclose(1.0 - k / healthy, np.where(s / eps > 0.8, 0.5 * np.sqrt(1.0 - y * y), 0.0),
+                       atol=2.0 / (40 * SUBLINES))
+
+
+def test_coupled_slices_share_a_small_gap_and_lose_a_long_one():
+    # the tooth's bending spreads a lost contact's load along the line (Wellauer & Seireg): a gap much shorter than
+    # the coupling window loses only its Hertzian part, c_h k' of what independent slices lose; one much longer
+    # loses nearly all of it; healthy teeth are unchanged; the loss grows with the gap
+    from gear_rig.model.gears.stiffness import coupling_length_m
+    wide = PairGeometry(20, 40, 0.003, A20, 0.0, 0.120)                 # a face of 36 coupling lengths
+    eps = wide.transverse_contact_ratio
+    s = np.array([0.25, 0.5]) * eps                                   # single and double contact
+    healthy = pair_stiffness_n_per_m(wide, s)
+    assert np.array_equal(pair_stiffness_n_per_m(wide, s, Tooth(), coupling_length_m=1e-3), healthy)
+    hertz_share = hertz_compliance_per_width(STEEL) * slice_stiffness_per_width(wide, s)
+    losses = []
+    for half in (0.00025, 0.0005, 0.005, 0.03, 0.1, 0.45):
+        gap = Tooth(contact_loss=[ContactLoss(0.5 - half, 0.5 + half, 0.0, 1.0)])
+        free = healthy - pair_stiffness_n_per_m(wide, s, gap, n_slices=480, coupling_length_m=0.0)
+        coupled = healthy - pair_stiffness_n_per_m(wide, s, gap, n_slices=480)
+        losses.append(coupled / free)
+        assert np.all(coupled > 0) and np.all(coupled <= free * (1 + 1e-12))
+    # the excess over the Hertzian share is of the order of the gap over the window: it halves with the gap
+    excess = [losses[i] / hertz_share - 1.0 for i in (0, 1)]
+    assert np.all(excess[0] < 0.05) and np.allclose(excess[1] / excess[0], 2.0, rtol=0.1)
+    assert 2 * 0.45 * wide.face_width_m > 30 * coupling_length_m(wide)
+    assert np.all(losses[-1] > 0.95)
+    assert np.all(np.diff(np.array(losses), axis=0) > 0)
+    # on the rig's narrower face the same holds in between: never stiffer, never more than the free slices lose
+    for half in (0.01, 0.1):
+        gap = Tooth(contact_loss=[ContactLoss(0.5 - half, 0.5 + half, 0.0, 1.0, shape="ellipse")])
+        free = pair_stiffness_n_per_m(SPUR, s, gap, coupling_length_m=0.0)
+        coupled = pair_stiffness_n_per_m(SPUR, s, gap)
+        assert np.all(free <= coupled) and np.all(coupled <= pair_stiffness_n_per_m(SPUR, s))
 
 
 def test_separation_is_the_stiffness_weighted_mean_deviation():
@@ -304,6 +358,7 @@ BAD = [
     (lambda: RootCrack(0.2, limiting_line="curved"), "RootCrack.limiting_line must be one of"),
     (lambda: ContactLoss(0.5, 0.2, 0.0, 1.0), "ContactLoss needs 0 <= face_from < face_to <= 1"),
     (lambda: ContactLoss(0.0, 1.0, 0.9, 1.2), "ContactLoss needs 0 <= path_from < path_to <= 1"),
+    (lambda: ContactLoss(0.0, 1.0, 0.5, 1.0, shape="star"), "ContactLoss.shape must be one of"),
     (lambda: Tooth(crack=0.3), "Tooth.crack must be a RootCrack or None, got 0.3"),
     (lambda: pair_tables(SPUR, [0.1], n_slices=0), "n_slices must be an integer >= 1, got 0"),
     (lambda: pair_tables(SPUR, [0.1], "cracked"), "tooth_1 must be a Tooth or None, got 'cracked'"),

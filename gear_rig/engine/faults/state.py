@@ -7,10 +7,14 @@ contact (gear_rig.model.gears.stiffness):
   crack  a root crack of depth `depth_fraction` of the tooth thickness at the root (0 < d < the deepest crack the
          tooth takes, ~0.8; Chen & Shao 2011 / Mohammed et al. 2013), through `width_fraction` of the face from
          the face end (1 = the whole face), at 45 deg to the tooth centre line: a loss of that tooth's stiffness;
-  chip   the tip broken off over `size_mm` of profile (measured along the path of contact from the tip) and
-         `width_fraction` of the face from the face end: that part of the flank carries no load;
-  spall  a pit `size_mm` long along the profile, centred at the pitch point, over `width_fraction` of the face
-         (centred): that part of the flank carries no load.
+  chip   the tip corner broken off at the face end: `size_mm` of profile lost at the face end (measured along the
+         path of contact from the tip), the fracture line running as a quarter ellipse to the tip at
+         `width_fraction` of the face (default 0.5): that part of the flank carries no load;
+  spall  an elliptical pit `size_mm` long along the profile, centred on the pitch line, `width_fraction` of the
+         face wide (centred; default: SPALL_ASPECT x its length, at most the face: pits spread along the pitch line
+         as they grow): that part of the flank carries no load.
+The tooth's bending shares a lost contact's load along the contact line (gear_rig.model.gears.stiffness,
+`coupling_length_m`), so a pit much smaller than the tooth depth costs little more than its Hertzian contact.
 `severity` in [0, 1] is the dimensionless size of earlier versions; a defect given only a severity gets the
 physical size it maps to (documented in docs/engine.md): crack depth_fraction = 0.75 severity; chip size_mm =
 severity x the addendum; spall size_mm = severity x half the path of contact. `Faults.resolved(model)` fills in
@@ -32,7 +36,8 @@ from gear_rig.engine.faults.checks import entries, number, required, short, uniq
 from gear_rig.errors import ConfigError
 
 TOOTH_DEFECT_KINDS = ("crack", "chip", "spall")
-DEFAULT_WIDTH = {"crack": 1.0, "chip": 0.5, "spall": 0.3}
+DEFAULT_WIDTH = {"crack": 1.0, "chip": 0.5, "spall": None}     # None: SPALL_ASPECT x the spall's length
+SPALL_ASPECT = 2.0
 CRACK_DEPTH_PER_SEVERITY = 0.75
 
 
@@ -137,7 +142,7 @@ class Faults:
     def resolved(self, model) -> Faults:
         """The same faults with every tooth defect's physical size and width filled in (from its severity where
         the size was not given; module docstring), checked against the model's gears."""
-        from gear_rig.model.gears.pair import path_of_contact_m, tooth_size_limits
+        from gear_rig.model.gears.pair import contact_face_width_m, path_of_contact_m, tooth_size_limits
         self.validate_for(model)
         out = []
         for i, t in enumerate(self.tooth_defects):
@@ -147,8 +152,9 @@ class Faults:
             try:
                 limits = tooth_size_limits(model, t.gear)
                 path_m = path_of_contact_m(model, t.gear)
+                face_m = contact_face_width_m(model, t.gear)
             except ValueError:      # no tooth geometry (a gear given by mass and inertias): sizes as given
-                limits, path_m = {"depth_fraction": 0.95, "size_mm": math.inf}, 0.0
+                limits, path_m, face_m = {"depth_fraction": 0.95, "size_mm": math.inf}, 0.0, math.inf
             if t.kind == "crack":
                 depth = t.depth_fraction if t.depth_fraction is not None else CRACK_DEPTH_PER_SEVERITY * t.severity
                 deepest = limits["depth_fraction"]
@@ -167,6 +173,8 @@ class Faults:
             if size > longest:
                 raise ConfigError(f"{p}.size_mm {size:g} is longer than the active profile of {t.gear!r} "
                                   f"({longest:.3f} mm along the path of contact)")
+            if width is None:
+                width = min(1.0, SPALL_ASPECT * size * 1e-3 / face_m) if math.isfinite(face_m) else 1.0
             out.append(replace(t, size_mm=size, width_fraction=width))
         return replace(self, tooth_defects=tuple(out))
 

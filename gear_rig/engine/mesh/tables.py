@@ -60,13 +60,13 @@ def _damaged_tooth(defect, pair, gear: int):
         return Tooth(crack=RootCrack(defect.depth_fraction, width_fraction=defect.width_fraction))
     lost = min(1.0, defect.size_mm * 1e-3 / pair.length_of_path_of_contact_m)
     w = defect.width_fraction
-    if defect.kind == "chip":
-        return Tooth(contact_loss=(ContactLoss(0.0, w, max(0.0, 1.0 - lost), 1.0),))
+    if defect.kind == "chip":       # the tip corner at the face end, broken along a curved line (quarter ellipse)
+        return Tooth(contact_loss=(ContactLoss(0.0, w, max(0.0, 1.0 - lost), 1.0, shape="corner"),))
     xi_p = pitch_point_s(pair) / pair.transverse_contact_ratio
     if gear == 2:
         xi_p = 1.0 - xi_p
-    lo, hi = max(0.0, xi_p - 0.5 * lost), min(1.0, xi_p + 0.5 * lost)
-    return Tooth(contact_loss=(ContactLoss(0.5 - 0.5 * w, 0.5 + 0.5 * w, lo, max(hi, lo + 1e-9)),))
+    lo, hi = max(0.0, xi_p - 0.5 * lost), min(1.0, xi_p + 0.5 * lost)     # an elliptical pit on the pitch line
+    return Tooth(contact_loss=(ContactLoss(0.5 - 0.5 * w, 0.5 + 0.5 * w, lo, max(hi, lo + 1e-9), shape="ellipse"),))
 
 
 def _cycle_mean(k_table: np.ndarray, Q: int) -> float:

@@ -71,6 +71,12 @@ def path_of_contact_m(model, gear: str) -> float:
     return pair_of(model.config, m.driving_gear, m.driven_gear).length_of_path_of_contact_m
 
 
+def contact_face_width_m(model, gear: str) -> float:
+    """The face width in contact of the (first) mesh the gear is in (the narrower gear's; m)."""
+    m = _meshes_of(model, gear)[0]
+    return pair_of(model.config, m.driving_gear, m.driven_gear).face_width_m
+
+
 @functools.lru_cache(maxsize=64)
 def _limits(cfg, gear: str, meshes: tuple) -> dict:
     depth, size = 1.0, math.inf

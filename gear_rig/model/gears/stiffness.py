@@ -16,8 +16,11 @@ line-of-action force per transverse line-of-action deflection. `normal_stiffness
 of the flank (k_n = k / cos^2(beta_b), the slices deforming in the transverse plane).
 
 Damage acts only while that tooth is in contact: a `RootCrack` swaps the cracked strips' tooth compliance for the
-cracked one; a `ContactLoss` (chip, spall) removes the load from the strips it covers over its part of the
-tooth's profile; a `FlankDeviation` (pitch, profile, helix errors; see `errors`) separates the flanks.
+cracked one; a `ContactLoss` (chip, spall) removes the load from the part of the flank it covers, a box, an ellipse
+or a broken corner in (face, profile) coordinates; a `FlankDeviation` (pitch, profile, helix errors; see `errors`)
+separates the flanks. A loss is resolved below the strip width: each strip is sampled by SUBLINES contact lines
+across its width, each losing its own profile interval (weight 1 / SUBLINES), so a pit narrower than a strip removes
+its share and a curved outline gives a gradual loss (no strip-centre rounding).
 
 Separation: e(s) = sum_j k_j (d_1 + d_2)_j / sum_j k_j over the strips in contact (the stiffness-weighted mean
 deviation over the contact line: the rigid approach of the pair at which a linear contact line carries no mean
@@ -45,30 +48,56 @@ from gear_rig.model.gears.tooth_compliance import (
     tooth_compliance_per_width,
 )
 
-__all__ = ["ContactLoss", "IsoStiffness", "MeshStiffness", "RootCrack", "Tooth", "iso6336_stiffness",
-           "mean_mesh_stiffness_n_per_m", "mesh_stiffness_n_per_m", "normal_stiffness_n_per_m",
+__all__ = ["ContactLoss", "IsoStiffness", "MeshStiffness", "RootCrack", "Tooth", "coupling_length_m",
+           "iso6336_stiffness", "mean_mesh_stiffness_n_per_m", "mesh_stiffness_n_per_m", "normal_stiffness_n_per_m",
            "pair_stiffness_n_per_m", "pair_tables", "slice_stiffness_per_width"]
 
+SUBLINES = 8              # contact lines sampled across each strip's width for a contact loss
 TABLE_NODES = 65          # nodes per piece of the per-pair stiffness table along the path (cubic, Chebyshev)
 QUADRATURE_NODES = 24     # Gauss-Legendre nodes per smooth piece of the tooth centre line
 DEFAULT_SLICES = 40
 
 
+LOSS_SHAPES = ("box", "ellipse", "corner")
+
+
 @dataclass(frozen=True)
 class ContactLoss:
     """Part of a tooth's flank that carries no load (a chip at the tip, a spall): face_from..face_to as fractions
-    of the face width (0 at w = 0), path_from..path_to as positions on that tooth's active profile (0 root, 1 tip)."""
+    of the face width (0 at w = 0), path_from..path_to as positions on that tooth's active profile (0 root, 1 tip).
+    shape: 'box' the whole rectangle; 'ellipse' the ellipse inscribed in it (a pit); 'corner' the quarter ellipse
+    centred on its (face_from, path_to) corner with semi-axes (face_to - face_from, path_to - path_from) (a tip
+    broken off at the face end along a curved fracture line)."""
 
     face_from: float
     face_to: float
     path_from: float
     path_to: float
+    shape: str = "box"
 
     def __post_init__(self):
         for lo, hi in (("face_from", "face_to"), ("path_from", "path_to")):
             a, b = getattr(self, lo), getattr(self, hi)
             if not 0.0 <= a < b <= 1.0:
                 raise ValueError(f"ContactLoss needs 0 <= {lo} < {hi} <= 1, got {lo}={a!r}, {hi}={b!r}")
+        if self.shape not in LOSS_SHAPES:
+            raise ValueError(f"ContactLoss.shape must be one of {LOSS_SHAPES}, got {self.shape!r}")
+
+    def profile_interval(self, z: float) -> tuple[float, float] | None:
+        """(from, to) on the profile that the loss covers at face position z (fraction), None where it covers none."""
+        f0, f1 = self.face_from, self.face_to
+        if not f0 <= z < f1:
+            return None
+        if self.shape == "box":
+            return self.path_from, self.path_to
+        if self.shape == "ellipse":
+            x = (2.0 * z - f0 - f1) / (f1 - f0)
+            half = 0.5 * (self.path_to - self.path_from) * math.sqrt(max(0.0, 1.0 - x * x))
+            mid = 0.5 * (self.path_from + self.path_to)
+            return (mid - half, mid + half) if half > 0.0 else None
+        x = (z - f0) / (f1 - f0)
+        depth = (self.path_to - self.path_from) * math.sqrt(max(0.0, 1.0 - x * x))
+        return (self.path_to - depth, self.path_to) if depth > 0.0 else None
 
 
 @dataclass(frozen=True)
@@ -164,27 +193,41 @@ def _merge(intervals: list[tuple[float, float]]) -> list[tuple[float, float]]:
     return out
 
 
+def _excluded(t1: Tooth, t2: Tooth, z: float, eps: float) -> list[tuple[float, float]]:
+    """The merged path intervals (u) that the teeth's contact losses take out of the contact line at face position z."""
+    excluded = []
+    for loss in t1.contact_loss:
+        iv = loss.profile_interval(z)
+        if iv is not None:
+            excluded.append((iv[0] * eps, iv[1] * eps))
+    for loss in t2.contact_loss:
+        iv = loss.profile_interval(z)
+        if iv is not None:
+            excluded.append(((1.0 - iv[1]) * eps, (1.0 - iv[0]) * eps))
+    return _merge(excluded)
+
+
 def _strips(pair: PairGeometry, t1: Tooth, t2: Tooth, n_slices: int):
-    """Per strip: (cracked_1, cracked_2, excluded path intervals in u)."""
+    """Per strip: (cracked_1, cracked_2, excluded path intervals in u as (from, to, weight)): the contact losses at
+    SUBLINES lines across the strip, each of weight 1 / SUBLINES (identical lines merged into one interval)."""
     eps = pair.transverse_contact_ratio
     zeta = (np.arange(n_slices) + 0.5) / n_slices
     c1, c2 = t1.effective_crack, t2.effective_crack
     out = []
-    for z in zeta:
-        excluded = []
-        for loss in t1.contact_loss:
-            if loss.face_from <= z < loss.face_to:
-                excluded.append((loss.path_from * eps, loss.path_to * eps))
-        for loss in t2.contact_loss:
-            if loss.face_from <= z < loss.face_to:
-                excluded.append(((1.0 - loss.path_to) * eps, (1.0 - loss.path_from) * eps))
+    for j, z in enumerate(zeta):
+        weighted: dict[tuple[float, float], float] = {}
+        if t1.contact_loss or t2.contact_loss:
+            for m in range(SUBLINES):
+                for iv in _excluded(t1, t2, (j + (m + 0.5) / SUBLINES) / n_slices, eps):
+                    weighted[iv] = weighted.get(iv, 0.0) + 1.0 / SUBLINES
         out.append((c1 is not None and z < c1.width_fraction, c2 is not None and z < c2.width_fraction,
-                    _merge(excluded)))
+                    [(lo, hi, w) for (lo, hi), w in weighted.items()]))
     return zeta, out
 
 
-def _strip_stiffness(pair, s, t1, t2, n_slices, material, bores, n_quad):
-    """(k_strip [n_s, n_slices] in N/m, u_mid [n_s, n_slices], zeta [n_slices])."""
+def _strip_stiffness(pair, s, t1, t2, n_slices, material, bores, n_quad, coupling_m=None):
+    """(k_strip [n_s, n_slices] in N/m, u_mid [n_s, n_slices], zeta [n_slices]); contact losses with the slices'
+    coupling over coupling_m (None: `coupling_length_m(pair)`, 0: independent slices)."""
     s = np.atleast_1d(np.asarray(s, dtype=float))
     eps = pair.transverse_contact_ratio
     b = pair.face_width_m
@@ -193,6 +236,9 @@ def _strip_stiffness(pair, s, t1, t2, n_slices, material, bores, n_quad):
     zeta, strips = _strips(pair, t1, t2, n_slices)
     k = np.zeros((s.size, n_slices))
     u_mid = np.zeros((s.size, n_slices))
+    carried = np.ones((s.size, n_slices))      # the stiffness-weighted share of each strip that keeps its contact
+    kprime = np.zeros((s.size, n_slices))      # k' at the strip's middle (for the coupling)
+    lossy = False
     tables = {}
     for j, (cr1, cr2, excluded) in enumerate(strips):
         key = (cr1, cr2)
@@ -202,21 +248,63 @@ def _strip_stiffness(pair, s, t1, t2, n_slices, material, bores, n_quad):
         spline, integral = tables[key]
         if shift == 0.0:
             inside = (s >= 0.0) & (s < eps)
-            for lo, hi in excluded:
-                inside &= ~((s >= lo) & (s < hi))
             uc = np.clip(s, 0.0, eps)
             k[:, j] = np.where(inside, dw * spline(uc), 0.0)
             u_mid[:, j] = uc
-            continue
-        lo = np.clip(s - (j + 1) * dw * shift, 0.0, eps)
-        hi = np.clip(s - j * dw * shift, 0.0, eps)
-        area = integral(hi) - integral(lo)
-        for elo, ehi in excluded:
-            a, c = np.maximum(lo, elo), np.minimum(hi, ehi)
-            area = area - np.where(c > a, integral(c) - integral(a), 0.0)
-        k[:, j] = np.where(hi - lo > 1e-12 * eps, area / shift, 0.0)
-        u_mid[:, j] = 0.5 * (lo + hi)
+            for lo, hi, w in excluded:
+                carried[:, j] -= w * ((s >= lo) & (s < hi))
+        else:
+            lo = np.clip(s - (j + 1) * dw * shift, 0.0, eps)
+            hi = np.clip(s - j * dw * shift, 0.0, eps)
+            area = integral(hi) - integral(lo)
+            lost = np.zeros_like(area)
+            for elo, ehi, w in excluded:
+                a, c = np.maximum(lo, elo), np.minimum(hi, ehi)
+                lost = lost + w * np.where(c > a, integral(c) - integral(a), 0.0)
+            on = hi - lo > 1e-12 * eps
+            k[:, j] = np.where(on, area / shift, 0.0)
+            if excluded:
+                carried[:, j] = np.where(on & (area > 0), 1.0 - lost / np.where(area > 0, area, 1.0), 1.0)
+            u_mid[:, j] = 0.5 * (lo + hi)
+        lossy = lossy or bool(excluded)
+        kprime[:, j] = spline(u_mid[:, j])
+    if lossy:
+        carried = np.clip(carried, 0.0, 1.0)
+        length = coupling_length_m(pair) if coupling_m is None else float(coupling_m)
+        k = k * (carried if length <= 0.0 else _coupled_share(pair, k, carried, kprime, zeta, length, material))
     return k, u_mid, zeta
+
+
+def coupling_length_m(pair: PairGeometry) -> float:
+    """The length along the contact line over which a tooth's bending is shared between neighbouring slices: the
+    standard deviation of a Gaussian window, half the whole tooth depth (a tooth loaded at one point deflects over
+    a width of the order of its depth: Wellauer & Seireg 1960, cantilever-plate theory)."""
+    return 0.5 * (pair.addendum_coefficient + pair.dedendum_coefficient) * pair.normal_module_m
+
+
+def _coupled_share(pair, k, carried, kprime, zeta, length_m, material) -> np.ndarray:
+    """Factor on each strip's healthy stiffness for contact losses with coupled slices. Per strip, Hertzian contact
+    compliance c_h (local) in series with the tooth's bending, shear and foundation compliance c_b = 1/k' - c_h
+    (shared): the tooth plate's bending capacity over a window of the contact line (Gaussian, `length_m`) is carried
+    by the part of the window still in contact, abar (weighted by the strips' bending stiffness), so a strip that
+    keeps the share a of its contact carries a / (c_h + c_b abar) per unit width instead of 1 / (c_h + c_b). A gap
+    much shorter than the window loses only its Hertzian part (a share c_h k' of the slice model's loss), a gap much
+    longer than the window what the independent slices lose; strips out of contact take no part in the window, and
+    the face beyond its ends counts as carried, so the lost capacity is never shared out more than once."""
+    b = pair.face_width_m
+    sigma = length_m * math.cos(pair.base_helix_angle_rad) / b      # along the face, as a fraction of it
+    dz = zeta[:, None] - zeta[None, :]
+    kernel = np.exp(-0.5 * (dz / sigma) ** 2)
+    c_h = hertz_compliance_per_width(material)
+    on = (k > 0.0) & (kprime > 0.0)
+    c_b = np.where(on, 1.0 / np.where(on, kprime, 1.0) - c_h, 1.0)
+    bending = np.where(on, k / np.where(on, c_b * kprime, 1.0), 0.0)     # each strip's bending spring (N/m)
+    m = np.arange(-4 * len(zeta), 4 * len(zeta) + 1) / len(zeta)
+    window = float(np.exp(-0.5 * (m / sigma) ** 2).sum())             # the window's weight on an endless face
+    lost = ((1.0 - carried) * bending) @ kernel
+    abar = 1.0 - lost / np.where(on, bending * window, 1.0)
+    share = carried * (c_h + c_b) / (c_h + c_b * np.clip(abar, 1e-12, 1.0))
+    return np.where(on, share, carried)
 
 
 def _check(pair, n_slices):
@@ -229,28 +317,30 @@ def _check(pair, n_slices):
 def pair_stiffness_n_per_m(pair: PairGeometry, s, tooth_1: Tooth | None = None, tooth_2: Tooth | None = None,
                            n_slices: int = DEFAULT_SLICES, *, material: Material = STEEL,
                            bore_radius_1_m: float | None = None, bore_radius_2_m: float | None = None,
-                           n_quad: int = QUADRATURE_NODES) -> np.ndarray:
+                           n_quad: int = QUADRATURE_NODES, coupling_length_m: float | None = None) -> np.ndarray:
     """Stiffness (N/m, transverse line of action) of ONE tooth pair at path positions s (base pitches; zero
     outside [0, eps_alpha + eps_beta)). tooth_1 / tooth_2: the states of gear 1's and gear 2's tooth."""
     return pair_tables(pair, s, tooth_1, tooth_2, n_slices, material=material, bore_radius_1_m=bore_radius_1_m,
-                       bore_radius_2_m=bore_radius_2_m, n_quad=n_quad)[0]
+                       bore_radius_2_m=bore_radius_2_m, n_quad=n_quad, coupling_length_m=coupling_length_m)[0]
 
 
 def pair_tables(pair: PairGeometry, s_grid, tooth_1: Tooth | None = None, tooth_2: Tooth | None = None,
                 n_slices: int = DEFAULT_SLICES, *, material: Material = STEEL, bore_radius_1_m: float | None = None,
-                bore_radius_2_m: float | None = None,
-                n_quad: int = QUADRATURE_NODES) -> tuple[np.ndarray, np.ndarray]:
+                bore_radius_2_m: float | None = None, n_quad: int = QUADRATURE_NODES,
+                coupling_length_m: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(k_n_per_m[s], e_m[s]): the stiffness of one tooth pair and its separation along the transverse line of
     action (m, + = material missing, the pair touches later; 0 out of contact) at the path positions s_grid
     (base pitches). Tables of the healthy and cracked teeth are cached per pair, so repeated calls cost
-    interpolation only. bore_radius_*_m: the gear bodies' bores for the foundation term (None = cut on the shaft)."""
+    interpolation only. bore_radius_*_m: the gear bodies' bores for the foundation term (None = cut on the shaft).
+    coupling_length_m: how far a contact loss's missing load is shared along the contact line by the tooth's bending
+    (None: `coupling_length_m(pair)`; 0: independent slices, the plain thin-slice model)."""
     _check(pair, n_slices)
     t1, t2 = tooth_1 or HEALTHY, tooth_2 or HEALTHY
     for name, t in (("tooth_1", t1), ("tooth_2", t2)):
         if not isinstance(t, Tooth):
             raise ValueError(f"{name} must be a Tooth or None, got {t!r}")
     k_strip, u_mid, zeta = _strip_stiffness(pair, s_grid, t1, t2, int(n_slices), material,
-                                            (bore_radius_1_m, bore_radius_2_m), n_quad)
+                                            (bore_radius_1_m, bore_radius_2_m), n_quad, coupling_length_m)
     k = k_strip.sum(axis=1)
     e = np.zeros_like(k)
     if t1.deviation is not None or t2.deviation is not None:
