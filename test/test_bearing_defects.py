@@ -415,3 +415,27 @@ def test_bad_loads_and_inputs_are_refused_with_a_clear_message():
             src.set_load(load, direction)
     with pytest.raises(ValueError, match=r"got shapes \(10,\) and \(9,\)"):
         src.step(np.zeros(10), np.zeros(9))
+
+
+def test_a_ball_defect_lands_only_while_it_is_on_the_rolling_track():
+    """The ball's track offset is a stationary Gaussian sequence (std BALL_WANDER d, correlated over
+    BALL_WANDER_IMPACTS impacts): the share of loaded impacts that carry any load loss is P(|offset| < band), the
+    mean share of the loss 2 int_0^band (1 - x / band) phi(x) dx; a race defect loses the same at every pass."""
+    from scipy.stats import norm
+
+    from gear_rig.engine.bearings.defects import BALL_BAND, BALL_WANDER, defect_model
+    m = defect_model(BearingDefect("b", "ball", 0.2), GEOM)
+    assert m.wander_m == pytest.approx(BALL_WANDER * GEOM.element_diameter_m)
+    _, ev = run("ball", duration_s=60.0)
+    loaded = ev[:, E_Q] > 0
+    full = ev[loaded, E_DQ]
+    k = load_loss_n(ev[loaded, E_Q], np.where(np.arange(ev.shape[0])[loaded] % 2 == 1, m.depth_inner_m,
+                                              m.depth_outer_m), m.stiffness_constant, m.exponent)
+    share = full / k
+    z = m.band_m / m.wander_m
+    assert np.mean(share > 0) == pytest.approx(2 * norm.cdf(z) - 1, abs=0.08)
+    expect = 2 * (norm.cdf(z) - 0.5 - (norm.pdf(0) - norm.pdf(z)) / z)
+    assert np.mean(share) == pytest.approx(expect, abs=0.06)
+    assert m.band_m == pytest.approx(BALL_BAND * GEOM.element_diameter_m + 0.1e-3)
+    _, outer = run("outer")
+    assert np.all(outer[:, E_DQ] > 0)

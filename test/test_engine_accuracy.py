@@ -54,7 +54,8 @@ def test_steady_state_matches_direct_solution(excitation):
     # (1808 Hz), where the mesh force is a near-cancelling difference and the first-order hold's amplitude error
     # ((w dt)^2 / 12 = 0.45 % at 50 kHz) shows as 1.2 %; it falls as dt^2 (0.3 % at 100 kHz).
     fs = 2 * FS if excitation == "te" else FS
-    eng = Engine(model, EngineSettings(sample_rate_hz=fs, initial_speed_rad_s=SPEED, sensors=()), seed=0)
+    eng = Engine(model, EngineSettings(sample_rate_hz=fs, initial_speed_rad_s=SPEED, sensors=(),
+                                       bearing_emission=False, mesh_friction=False), seed=0)    # the linear model only
     eng.step(int(0.3 * fs))
     blk = eng.step(int(0.25 * fs))
     t = blk.data[:, 0]

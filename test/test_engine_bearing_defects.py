@@ -83,15 +83,19 @@ def test_envelope_spectrum_has_its_largest_line_at_the_defect_frequency(runs, ra
     if kind == "cage":      # one knock per cage revolution: a train of short pulses, every FTF harmonic as strong
         harmonic = round(peak / target)
         assert 1 <= harmonic <= 6 and abs(peak - harmonic * target) <= 1.01 * harmonic * bin_hz, (peak, target)
+    elif kind == "ball":    # its impacts land only while the defect is on the rolling track (the spin axis wanders):
+        # the line or one of its load-zone sidebands is the largest, and it stands lower than a race defect's
+        assert min(abs(peak - target - j * rates["ftf"]) for j in (-1, 0, 1)) <= 1.01 * bin_hz, (peak, target)
+        assert 3 * median < _line(f, a, target) < 10 * median
+        for side in (-1, 1):
+            assert _line(f, a, target + side * rates["ftf"]) > 3 * median
+        return
     else:
         assert abs(peak - target) <= 1.01 * bin_hz, (kind, peak, target, band)
     assert _line(f, a, target) > 10 * median
     if kind == "inner":     # amplitude-modulated at the shaft rate by the load zone: +-1x sidebands
         for side in (-1, 1):
             assert _line(f, a, target + side * rates["fr"]) > 5 * median
-    if kind == "ball":      # the element's passage through the load zone at the cage rate: +-FTF sidebands
-        for side in (-1, 1):
-            assert _line(f, a, target + side * rates["ftf"]) > 5 * median
 
 
 def test_a_healthy_bearing_shows_no_defect_line(runs, rates):

@@ -150,7 +150,8 @@ def test_contact_mesh_steady_state_matches_the_frequency_domain_loaded_te():
     from gear_rig.analysis.response import forced_response
     model = _model("contact")
     rpm, torque, fs = 3000.0, 200.0, 100_000.0
-    data, eng = _run(model, int(0.5 * fs), fs=fs, rpm=rpm, torque=torque, tooth_errors=False, contact_loss=False)
+    data, eng = _run(model, int(0.5 * fs), fs=fs, rpm=rpm, torque=torque, tooth_errors=False, contact_loss=False,
+                     mesh_friction=False, bearing_emission=False)     # the frequency domain has neither
     res = forced_response(model, [rpm * RPM], "te", "direct", load_torque_n_m=torque, rigid_body="prescribed")
     t = data[:, 0]
     for k, mesh in enumerate(model.train.meshes):

@@ -176,7 +176,7 @@ def test_order_tracking_by_the_encoder_keeps_the_mesh_order_sharp_through_a_fluc
     would assume)."""
     load = dict(LOAD, fluctuation={"rms_n_m": 60.0, "bandwidth_hz": 5.0})
     model = _rig(load=load, encoders=[{"name": "enc", "location": "shaft1:0", "lines_per_rev": 128}])
-    eng = _engine(model, speed=200.0)
+    eng = _engine(model, speed=200.0, mesh_friction=False)    # a clean order-23 line (friction moves its level)
     eng.step(int(0.1 * FS))
     eng.set_speed_command(220.0, ramp_s=2.0)
     blk = eng.step(int(2.0 * FS))

@@ -76,12 +76,17 @@ def test_healthy_gearbox_has_mesh_harmonics_sidebands_and_is_not_a_tone(model):
 
 def test_instance_seed_is_one_gearbox_and_another_seed_another(model):
     """The tooth errors come from the instance seed, not the noise seed: the same instance seed gives the same
-    gearbox (identical model outputs, whatever the noise seed), another one another gearbox."""
-    a = _run(model, 0.5, instance_seed=3, seed=1)
-    b = _run(model, 0.5, instance_seed=3, seed=2)
-    c = _run(model, 0.5, instance_seed=4, seed=1)
+    gearbox (identical model outputs, whatever the noise seed, once the run's random mechanical content is off),
+    another one another gearbox; with the run seed's tooth friction and bearing roughness the mechanical signals of
+    two runs of one gearbox differ too (issue 21)."""
+    quiet = dict(mesh_friction=False, bearing_emission=False)
+    a = _run(model, 0.5, instance_seed=3, seed=1, **quiet)
+    b = _run(model, 0.5, instance_seed=3, seed=2, **quiet)
+    c = _run(model, 0.5, instance_seed=4, seed=1, **quiet)
     assert np.array_equal(a["mesh12.force"], b["mesh12.force"])
     assert not np.array_equal(a["acc_b1a.y"], b["acc_b1a.y"])
+    day1, day2 = _run(model, 0.5, instance_seed=3, seed=1), _run(model, 0.5, instance_seed=3, seed=2)
+    assert np.std(day1["mesh12.force"] - day2["mesh12.force"]) > 1e-3 * np.std(day1["mesh12.force"])
     ta, tc = (_tsa(s["mesh12.force"], s["shaft1.angle"]) for s in (a, c))
     assert np.std(ta - tc) > 0.2 * np.std(ta - ta.mean())
 

@@ -408,6 +408,8 @@ def _rolling_elements(sec: Section, journal_diameter_m: float) -> BearingGeometr
             if kind == "roller":
                 raise ConfigError(f"{sec.key_path(key)} is for balls; this bearing has kind roller")
             opt[key] = sec.number(key, gt=0.5, lt=1.0)
+    from gear_rig.model.bearings.quality import QUALITY_CLASSES
+    opt["quality_class"] = sec.string("quality_class", "normal", choices=tuple(QUALITY_CLASSES))
     sec.finish()
     inner_race_m = pitch - d * math.cos(math.radians(angle))
     if inner_race_m <= journal_diameter_m:

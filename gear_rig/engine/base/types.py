@@ -116,6 +116,13 @@ class EngineSettings:
     True = errors drawn from each gear's accuracy_grade with instance_seed), contact_loss (False = teeth never
     separate). instance_seed picks one physical gearbox of the drawing (tooth errors), independent of the noise
     seed given to the Engine.
+
+    bearing_emission: every bearing with rolling-element geometry emits what a healthy bearing of its quality class
+    does (varying compliance, waviness, roughness; gear_rig/engine/bearings/emission.py): its geometry errors from
+    instance_seed, its roughness and cage slip from the Engine's seed (the run's). False = bearings are linear
+    springs only (the engine before issue 21). mesh_friction: the contact meshes' sliding tooth friction, reversing
+    at the pitch point, with a friction coefficient of the run seed's and a random lubricant-film part
+    (gear_rig/engine/mesh/friction.py); False = frictionless teeth.
     """
 
     sample_rate_hz: float = 50_000.0
@@ -139,6 +146,8 @@ class EngineSettings:
     mesh_fluctuation: bool = True
     tooth_errors: bool = True
     contact_loss: bool = True
+    bearing_emission: bool = True
+    mesh_friction: bool = True
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self):

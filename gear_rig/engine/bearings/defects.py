@@ -30,6 +30,14 @@ MSSP 22, 1924-1951). Shaft angle phi (rad, signed), outer race fixed in the hous
     dQ = Q - K_n max(delta_Q - h, 0)^n,   delta_Q = (Q / K_n)^(1/n)
   (all of Q when h >= delta_Q: the element unloads completely). A rolling-element defect alternates races: its
   outer-race impacts (even ones) take D_o, its inner-race impacts (odd ones) D_i, so BSF itself shows as well.
+  A rolling-element defect meets the races only while it lies on the element's rolling track: the spin axis of a
+  ball wanders (Randall & Antoni 2011, sec. 2.2: a ball fault need not contact a race at every ball revolution,
+  which is why ball faults are the hardest of the CWRU set to diagnose: Smith & Randall 2015, MSSP 64-65, 100-131),
+  so the defect's offset from the track is a first-order random sequence over the impacts (stationary standard
+  deviation BALL_WANDER x the element diameter, correlation exp(-1 / BALL_WANDER_IMPACTS) from one impact to the
+  next), and an impact carries the share max(0, 1 - |offset| / band) of its load loss, band = BALL_BAND x the
+  element diameter (the contact ellipse's half length across the track) plus half the defect's size: about half
+  of the impacts land, most of them weakened.
   Cage (a modelling choice; no standard model of a localized cage fault exists, and Randall & Antoni note that
   cage faults show mainly as FTF modulation): the element in a pocket worn open by w runs loose; once per cage
   revolution, as the pocket passes the load direction where that element carries Q_max, it is knocked against the
@@ -76,8 +84,10 @@ import numpy as np
 
 from gear_rig.engine.bearings.impact_kernel import (
     E_TIME,
+    N_PARAMS,
     N_STATE,
     P_ANGLE,
+    P_BAND,
     P_EXIT,
     P_EXP,
     P_FS,
@@ -91,6 +101,8 @@ from gear_rig.engine.bearings.impact_kernel import (
     P_RATE,
     P_SLIP,
     P_TRANSIT,
+    P_WANDER,
+    P_WANDER_RHO,
     S_ANGLE,
     S_CAGE,
     S_DIR,
@@ -111,6 +123,9 @@ MIN_PULSE_SAMPLES = 4.0
 MAX_PULSE_S = 5e-3
 EXIT_S = 2e-5               # the re-stressing at a spall's exit edge (Sawalhi & Randall 2011): ~ a Hertz contact time
 JITTER_CLIP = 4.0
+BALL_WANDER = 0.15           # stationary std of a ball defect's offset from the rolling track, x element diameter
+BALL_WANDER_IMPACTS = 20.0   # impacts over which that offset decorrelates (1/e)
+BALL_BAND = 0.1              # half length of the contact ellipse across the track, x element diameter
 JITTER_CHUNK = 256
 SEED_TAG = 0xBEA51           # spawn-key tag of the defect streams (the sensor chain uses the seed's first spawn)
 TWO_PI = 2.0 * math.pi
@@ -133,9 +148,13 @@ class DefectModel:
     stiffness_constant: float
     exponent: float
     slip_std: float
+    wander_m: float = 0.0
+    wander_rho: float = 0.0
+    band_m: float = 1.0
 
     def params(self, sample_rate_hz: float) -> np.ndarray:
-        p = np.zeros(14)
+        p = np.zeros(N_PARAMS)
+        p[P_WANDER], p[P_WANDER_RHO], p[P_BAND] = self.wander_m, self.wander_rho, self.band_m
         p[P_KIND], p[P_RATE], p[P_FTF], p[P_ANGLE] = KIND_CODE[self.kind], self.rate_per_rad, self.ftf, self.angle_rad
         p[P_H_OUT], p[P_H_IN], p[P_TRANSIT] = self.depth_outer_m, self.depth_inner_m, self.transit_m
         p[P_KN], p[P_EXP], p[P_SLIP] = self.stiffness_constant, self.exponent, self.slip_std
@@ -176,7 +195,17 @@ def defect_model(defect: BearingDefect, geometry: BearingGeometry, stiffness_con
                        ftf=defect_frequencies(geometry).ftf, angle_rad=math.radians(defect.angle_deg),
                        depth_outer_m=h_out, depth_inner_m=h_in,
                        transit_m=4.0 * size / (geometry.pitch_diameter_m * (1.0 - geometry.gamma ** 2)),
-                       stiffness_constant=k_n, exponent=load_deflection_exponent(geometry), slip_std=defect.slip_std)
+                       stiffness_constant=k_n, exponent=load_deflection_exponent(geometry), slip_std=defect.slip_std,
+                       **ball_wander(defect.kind, size, geometry))
+
+
+def ball_wander(kind: str, size_m: float, geometry: BearingGeometry) -> dict:
+    """The track-offset model of a rolling-element defect (module docstring; none for the other kinds)."""
+    if kind != "ball":
+        return {}
+    d = geometry.element_diameter_m
+    return {"wander_m": BALL_WANDER * d, "wander_rho": math.exp(-1.0 / BALL_WANDER_IMPACTS),
+            "band_m": BALL_BAND * d + 0.5 * size_m}
 
 
 def load_zone(geometry: BearingGeometry, radial_load_n: float, stiffness_constant: float | None = None
@@ -239,7 +268,8 @@ def _jitter_bound(model: DefectModel, steps: np.ndarray) -> int:
     travel = model.rate_per_rad * float(np.abs(steps).sum())
     s = np.sign(steps[steps != 0])
     reversals = int(np.count_nonzero(s[1:] != s[:-1])) + 1
-    return int(travel / (1.0 - JITTER_CLIP * model.slip_std)) + 2 + reversals
+    impacts = int(travel / (1.0 - JITTER_CLIP * model.slip_std)) + 2 + reversals
+    return 2 * impacts if model.wander_m > 0 else impacts
 
 
 class BearingDefectSource:
@@ -337,6 +367,7 @@ def reference_force(defect: BearingDefect, geometry: BearingGeometry, sample_rat
     rng = _generator(defect_seed(seed, defect) if not isinstance(seed, np.random.SeedSequence) else seed)
     count = _jitter_bound(m, steps)
     e = np.concatenate([rng.standard_normal(JITTER_CHUNK) for _ in range(-(-count // JITTER_CHUNK))])
+    e_track, e = (e[0::2], e[1::2]) if m.wander_m > 0 else (None, e)     # per impact: [track offset, slip]
     intervals = 1.0 + m.slip_std * np.clip(e, -JITTER_CLIP, JITTER_CLIP)
     # monotone stretches between reversals: the impact phase runs on within one; at a reversal the next impact is
     # the one just passed, (1 - remaining) back (the kernel's rule)
@@ -373,6 +404,13 @@ def reference_force(defect: BearingDefect, geometry: BearingGeometry, sample_rat
     q = q_max * np.where(base > 0, np.maximum(base, 0.0) ** m.exponent, 0.0)
     inner_hit = (defect.kind == "inner") | ((defect.kind == "ball") & (idx % 2 == 1))
     dq = load_loss_n(q, np.where(inner_hit, m.depth_inner_m, m.depth_outer_m), m.stiffness_constant, m.exponent)
+    if m.wander_m > 0 and idx.size:
+        offset = np.empty(idx.size)
+        offset[0] = m.wander_m * e_track[0]
+        innovation = math.sqrt(1.0 - m.wander_rho ** 2) * m.wander_m
+        for i in range(1, idx.size):
+            offset[i] = m.wander_rho * offset[i - 1] + innovation * e_track[i]
+        dq = dq * np.maximum(0.0, 1.0 - np.abs(offset) / m.band_m)
     big_t = np.where(w * MAX_PULSE_S <= m.transit_m, MAX_PULSE_S, m.transit_m / np.maximum(w, 1e-300))
     width = big_t * fs
     tr = np.maximum(width, MIN_PULSE_SAMPLES)

@@ -10,10 +10,11 @@ from gear_rig.engine.base.jit import njit
 
 # parameter vector of the kernel
 (P_KIND, P_RATE, P_FTF, P_ANGLE, P_H_OUT, P_H_IN, P_TRANSIT, P_KN, P_EXP, P_SLIP, P_FS, P_MIN_W,
- P_MAX_T, P_EXIT) = range(14)
+ P_MAX_T, P_EXIT, P_WANDER, P_WANDER_RHO, P_BAND) = range(17)
+N_PARAMS = 17
 # carried state of the kernel
-S_ANGLE, S_SPEED, S_REMAINING, S_CAGE, S_COUNT, S_USED, S_EVENTS, S_SHORT, S_DIR = range(9)
-N_STATE = 9
+S_ANGLE, S_SPEED, S_REMAINING, S_CAGE, S_COUNT, S_USED, S_EVENTS, S_SHORT, S_DIR, S_OFFSET = range(10)
+N_STATE = 10
 # event record columns: impact time (samples from the block start), dQ (N), direction (rad), Q (N), T (s)
 E_TIME, E_DQ, E_DIR, E_Q, E_T = range(5)
 
@@ -47,7 +48,8 @@ def defect_scan(angle, speed, p, q_max, eps, load_dir, defect_dir, jitter, state
 
     angle[k] (rad, wrapped or not; consecutive samples less than pi apart), speed[k] (rad/s, signed), p: the
     parameter vector (P_*), q_max (N), eps, load_dir (rad), defect_dir: the outer-race defect's direction (rad);
-    jitter: unused standard-normal draws, enough for the block; state (S_*), tail[L, 2] (pulse samples past the
+    jitter: unused standard-normal draws, enough for the block (per impact: the ball's track offset's draw first
+    when P_WANDER > 0, then the slip's); state (S_*), tail[L, 2] (pulse samples past the
     block's end, L > the longest pulse + 2) carried in place; ev[i] = event record (E_*) of the block's impacts,
     as many as fit (S_EVENTS counts them all)."""
     n = angle.shape[0]
@@ -79,6 +81,11 @@ def defect_scan(angle, speed, p, q_max, eps, load_dir, defect_dir, jitter, state
     min_w = p[P_MIN_W]
     max_t = p[P_MAX_T]
     exit_w = p[P_EXIT]
+    wander = p[P_WANDER]
+    rho = p[P_WANDER_RHO]
+    band = p[P_BAND]
+    innovation = math.sqrt(max(1.0 - rho * rho, 0.0))
+    offset = state[S_OFFSET]
     last = state[S_ANGLE]
     last_w = state[S_SPEED]
     rem = state[S_REMAINING]
@@ -125,6 +132,15 @@ def defect_scan(angle, speed, p, q_max, eps, load_dir, defect_dir, jitter, state
             else:
                 h = h_out
             dq = load_loss(q, h, kn, ex)
+            if wander > 0.0:       # a ball defect: its offset from the rolling track wanders with the spin axis
+                if used < nj:
+                    e = jitter[used]
+                else:
+                    e = 0.0
+                    short += 1
+                used += 1
+                offset = wander * e if count == 0 else rho * offset + innovation * wander * e
+                dq *= max(0.0, 1.0 - abs(offset) / band)
             wi = abs(last_w + f * (w - last_w))
             big_t = max_t if wi * max_t <= transit else transit / wi
             width = big_t * fs
@@ -180,3 +196,4 @@ def defect_scan(angle, speed, p, q_max, eps, load_dir, defect_dir, jitter, state
     state[S_EVENTS] = nev
     state[S_SHORT] = short
     state[S_DIR] = sdir
+    state[S_OFFSET] = offset

@@ -87,8 +87,24 @@ class Engine:
         self._faults = Faults()
         self.inputs = InputBuilder(model, self._faults, self.contact.meshes)
         self.seed = seed
-        self._defect_bearings: tuple[str, ...] = ()
+        # bearings with force columns: every rolling-element bearing when the healthy emission is on (its
+        # varying compliance, waviness and roughness: gear_rig/engine/bearings/emission.py), else the defective ones
+        self._emitting = (tuple(b.name for b in cfg.bearings if b.rolling_elements is not None)
+                          if st.bearing_emission else ())
+        self._defect_bearings: tuple[str, ...] = self._emitting
+        self._corrected_bearings: tuple[str, ...] = ()      # with a localized defect: static correction too
+        self.bearing_emission = None
+        if self._emitting:
+            from gear_rig.engine.bearings.emission import BearingEmission
+            self.bearing_emission = BearingEmission(model, self._emitting, st.sample_rate_hz, st.instance_seed, seed,
+                                                    self.shaft_names)
         self.bearing_defects = None          # BearingDefectSet of the faults' localized bearing defects
+        self.friction = None                 # the contact meshes' tooth friction (gear_rig/engine/mesh/friction.py)
+        self._friction_meshes: tuple[int, ...] = ()
+        if st.mesh_friction and any(t.model == 1 for t in self.contact.tables):
+            from gear_rig.engine.mesh.friction import MeshFriction
+            self.friction = MeshFriction(model, self.contact.tables, st.sample_rate_hz, seed)
+            self._friction_meshes = self.friction.meshes
         self._load_key = None
         self._load_interval = -1
         self.sample_index = 0
@@ -113,7 +129,7 @@ class Engine:
         st = self.settings
         self.model = model
         self.reduced = ReducedModel(model, st.cutoff_hz, self.output_rows, st.motor_node, st.load_node,
-                                    self._defect_bearings)
+                                    self._defect_bearings, self._friction_meshes, self._corrected_bearings)
         lay = self.reduced.layout
         self.bearing_loads = (BearingLoads(model, self.reduced.B[:, lay.slices["torque"].start], self._defect_bearings)
                               if self._defect_bearings else None)
@@ -131,6 +147,7 @@ class Engine:
         self._products = {}
         self._fb_cols = lay.columns(["mesh_force"])[self.contact.meshes]
         self._bearing_cols = lay.columns(["bearing"])
+        self._friction_cols = lay.columns(["friction"])
         obs0 = self.n_published
         self._obs_rows = np.arange(obs0, obs0 + 2 * self.contact.n_meshes)
 
@@ -215,14 +232,16 @@ class Engine:
         """The complete fault state from the next sample on (docs/engine.md: Faults)."""
         faults = faults if isinstance(faults, Faults) else Faults.from_dict(faults)
         faults = faults.resolved(self.base_model)
+        corrected = tuple(b.name for b in self.base_model.config.bearings
+                          if any(d.bearing == b.name for d in faults.bearing_defects))
         defect_bearings = tuple(b.name for b in self.base_model.config.bearings
-                                if any(d.bearing == b.name for d in faults.bearing_defects))
+                                if b.name in self._emitting or b.name in corrected)
         if (faults.bearing_stiffness_loss != self._faults.bearing_stiffness_loss
-                or defect_bearings != self._defect_bearings):
+                or defect_bearings != self._defect_bearings or corrected != self._corrected_bearings):
             # a new reduction: stiffness loss changes the model, a defect bearing adds input columns
             if self._pending is None:   # the state is mapped to the new model at the next step (needs u_k)
                 self._pending = (self._sys, self.reduced, self._z.copy())
-            self._defect_bearings = defect_bearings
+            self._defect_bearings, self._corrected_bearings = defect_bearings, corrected
             self._set_reduced(with_bearing_loss(self.base_model, faults))
             self._sys = self._system(self._sys.input_speed_rad_s)
             self._origin = self.sample_index
@@ -363,10 +382,11 @@ class Engine:
 
     def _bearing_defect_forces(self, phi: np.ndarray, speed: np.ndarray, direction: np.ndarray,
                                out: np.ndarray) -> None:
-        """The localized bearing defects' impact forces of this block into out[n, 2 x defect bearings] (on the
-        shaft; the input matrix puts the reaction on the housing). The load zone follows the static load of the
-        commanded load torque (gear_rig/engine/bearings/loads.py), updated at fixed sample indices (multiples of
-        LOAD_ZONE_SAMPLES), so a run gives the same impacts however it is cut into blocks."""
+        """The bearings' forces of this block into out[n, 2 x force bearings] (on the shaft; the input matrix puts
+        the reaction on the housing): the healthy bearings' emission plus the localized defects' impacts. The load
+        zone follows the static load of the commanded load torque (gear_rig/engine/bearings/loads.py), updated at
+        fixed sample indices (multiples of LOAD_ZONE_SAMPLES), so a run gives the same forces however it is cut into
+        blocks."""
         k0, n = self.sample_index, len(speed)
         speeds = speed[:, None] * self.drive.ratios[None, :]
         pos = 0
@@ -377,9 +397,19 @@ class Engine:
                 self._load_interval = interval
                 load = float(self._torque_at(interval * LOAD_ZONE_SAMPLES, 1)[0] * direction[pos])
                 if load != self._load_key:
-                    self.bearing_defects.set_loads(self.bearing_loads.load(load))
+                    loads = self.bearing_loads.load(load)
+                    for source in (self.bearing_emission, self.bearing_defects):
+                        if source is not None:
+                            source.set_loads(loads)
                     self._load_key = load
-            out[pos:end] = self.bearing_defects.step(phi[pos:end], speeds[pos:end]).reshape(end - pos, -1)
+            if self.bearing_emission is not None:       # the emitting bearings are the first (all, in rig order)
+                self.bearing_emission.step(phi[pos:end], speeds[pos:end], out[pos:end, :2 * len(self._emitting)])
+            else:
+                out[pos:end] = 0.0
+            if self.bearing_defects is not None:
+                at = [self._defect_bearings.index(b) for b in self.bearing_defects.bearings]
+                cols = np.ravel(np.column_stack([2 * np.array(at), 2 * np.array(at) + 1]))
+                out[pos:end, cols] += self.bearing_defects.step(phi[pos:end], speeds[pos:end]).reshape(end - pos, -1)
             pos = end
 
     def _drive_channels(self, data: np.ndarray, phi: np.ndarray, speed: np.ndarray) -> None:
@@ -442,11 +472,16 @@ class Engine:
             direction = np.sign(speed)
             direction[direction == 0] = self.direction0
         base = self.inputs.active_columns(self.reduced.layout, torque)
-        cols = np.concatenate([base, self._bearing_cols]) if self.bearing_defects is not None else base
+        forced = self.bearing_defects is not None or self.bearing_emission is not None
+        cols = np.concatenate([base] + ([self._bearing_cols] if forced else [])
+                              + ([self._friction_cols] if self.friction is not None else []))
         u = self._buffer("U", (n, len(cols)))
         self.inputs.build_fast(speed, accel, phi, cos, sin, torque, direction, u[:, :len(base)], base)
-        if self.bearing_defects is not None:
-            self._bearing_defect_forces(phi, speed, direction, u[:, len(base):])
+        nb = len(self._bearing_cols) if forced else 0
+        if forced:
+            self._bearing_defect_forces(phi, speed, direction, u[:, len(base):len(base) + nb])
+        if self.friction is not None:
+            self.friction.signals(theta, speed, np.broadcast_to(torque, speed.shape), u[:, len(base) + nb:])
         if not self._started:
             self._started = True
             if self.settings.start_at_equilibrium:      # (bearing impacts are transients: not in the start state)

@@ -14,6 +14,8 @@ Inputs u (columns of `ReducedModel.B`, physical loads f = B u on the DOFs), name
   mesh_force  dF_k per mesh (N): the tooth force minus what the linear mesh spring and damper already apply
               (the contact feedback of gear_rig.engine.mesh.kernels.contact_scan); the load on the structure is
               -a_k dF_k
+  friction    S_k (N) and M_k (N m) of each mesh with tooth friction (gear_rig/engine/mesh/friction.py): the
+              sliding friction's force pair across the line of action on the gear centres and its torques
 Which groups a run uses changes with the rig and the faults; a block only carries the columns in use.
 
 Basis (rigid-body rotation prescribed: the torsional rigid mode is not a coordinate): the retained elastic
@@ -47,7 +49,7 @@ from gear_rig.model.assembly import Model, rigid_body_threshold_rad2_s2
 from gear_rig.model.excitation import load_shaft, mesh_input_matrices
 
 _CORRECTION_REL_TOL = 1e-8
-INPUT_GROUPS = ("unbalance", "delta", "ddelta", "torque", "accel", "bearing", "mesh_force")
+INPUT_GROUPS = ("unbalance", "delta", "ddelta", "torque", "accel", "bearing", "mesh_force", "friction")
 
 
 @dataclass(frozen=True)
@@ -63,9 +65,9 @@ class OutputRow:
 class InputLayout:
     """Column slices of the named input groups (INPUT_GROUPS) of a model with nb rigid bodies and nm meshes."""
 
-    def __init__(self, n_bodies: int, n_meshes: int, n_defect_bearings: int = 0):
+    def __init__(self, n_bodies: int, n_meshes: int, n_defect_bearings: int = 0, n_friction_meshes: int = 0):
         sizes = {"unbalance": 2 * n_bodies, "delta": n_meshes, "ddelta": n_meshes, "torque": 1, "accel": 1,
-                 "bearing": 2 * n_defect_bearings, "mesh_force": n_meshes}
+                 "bearing": 2 * n_defect_bearings, "mesh_force": n_meshes, "friction": 2 * n_friction_meshes}
         self.slices, start = {}, 0
         for name in INPUT_GROUPS:
             self.slices[name] = slice(start, start + sizes[name])
@@ -130,10 +132,14 @@ class ReducedModel:
     output map of a `Model`. omega2 / frequencies_hz: the retained natural modes only; basis / basis_omega2:
     all coordinates (modes, then correction vectors). Static correction covers every input group, so the
     basis does not change when a fault switches a group on (bearing-defect columns exist for `defect_bearings`
-    only: the engine rebuilds the reduction when that set changes)."""
+    only: the engine rebuilds the reduction when that set changes), except the healthy bearings' emission and the
+    tooth friction: the bearing columns of bearings not in `corrected_bearings` (None: all are) and the friction
+    columns excite the retained modes only (their quasi-static share of the dropped modes, a nm-level local
+    deflection, is left out: it would cost a correction vector per column on every run)."""
 
     def __init__(self, model: Model, cutoff_hz: float, outputs: list[OutputRow], motor_node: int = 0,
-                 load_node: int | None = None, defect_bearings: tuple[str, ...] = ()):
+                 load_node: int | None = None, defect_bearings: tuple[str, ...] = (),
+                 friction_meshes: tuple[int, ...] = (), corrected_bearings: tuple[str, ...] | None = None):
         self.model = model
         n, cfg = model.n_dof, model.config
         w2, phi = scipy.linalg.eigh(model.K, model.M)
@@ -150,7 +156,8 @@ class ReducedModel:
         nb, nm = len(bodies), len(model.train.meshes)
         self.n_bodies, self.n_meshes = nb, nm
         self.defect_bearings = tuple(defect_bearings)
-        self.layout = lay = InputLayout(nb, nm, len(self.defect_bearings))
+        self.friction_meshes = tuple(friction_meshes)
+        self.layout = lay = InputLayout(nb, nm, len(self.defect_bearings), len(self.friction_meshes))
         B = np.zeros((n, lay.n_inputs))
         ub = lay.slices["unbalance"].start
         for i, b in enumerate(bodies):
@@ -163,6 +170,11 @@ class ReducedModel:
         for i, name in enumerate(self.defect_bearings):
             S, H = model.bearing_point_matrix(name)
             B[:, bc + 2 * i:bc + 2 * i + 2] = (S[:2] - H[:2]).T
+        if self.friction_meshes:
+            from gear_rig.engine.mesh.friction import friction_columns
+            fc = lay.slices["friction"].start
+            for i, k in enumerate(self.friction_meshes):
+                B[:, fc + 2 * i], B[:, fc + 2 * i + 1] = friction_columns(model, k)
         ratio = model.train.speed_ratio
         s_load = load_shaft(model)
         in_dof, load_dof = torque_dofs(model, motor_node, load_node)
@@ -174,8 +186,16 @@ class ReducedModel:
         B[in_dof, ac] += u_rb @ model.M @ u_rb
         self.B = B
         self.n_inputs = B.shape[1]
+        corrected = np.ones(B.shape[1], dtype=bool)
+        corrected[lay.slices["friction"]] = False
+        if corrected_bearings is not None:
+            for i, name in enumerate(self.defect_bearings):
+                if name not in corrected_bearings:
+                    corrected[bc + 2 * i:bc + 2 * i + 2] = False
+        self.corrected_bearings = (self.defect_bearings if corrected_bearings is None
+                                   else tuple(b for b in self.defect_bearings if b in corrected_bearings))
         if drop.any():
-            psi, psi_w2 = _correction_vectors(model, self.residual @ B)
+            psi, psi_w2 = _correction_vectors(model, self.residual @ B[:, corrected])
         else:
             psi, psi_w2 = np.zeros((n, 0)), np.zeros(0)
         self.n_correction = psi.shape[1]
@@ -318,11 +338,11 @@ class DiscreteSystem:
 def relayout_inputs(u: np.ndarray, new, old) -> np.ndarray:
     """An input vector in the layout of reduction `new` re-expressed in that of `old` (the groups are the same
     but for the defect bearings' columns, matched by bearing name; a bearing `old` lacks has no force yet)."""
-    if new.defect_bearings == old.defect_bearings:
+    if new.defect_bearings == old.defect_bearings and new.friction_meshes == old.friction_meshes:
         return u
     out = np.zeros(old.n_inputs)
     for group, sl in old.layout.slices.items():
-        if group != "bearing":
+        if group != "bearing" and sl.stop - sl.start == new.layout.slices[group].stop - new.layout.slices[group].start:
             out[sl] = u[new.layout.slices[group]]
     b_new, b_old = new.layout.slices["bearing"].start, old.layout.slices["bearing"].start
     for i, name in enumerate(old.defect_bearings):

@@ -28,7 +28,9 @@ ELEMENT_KINDS = ("ball", "roller")
 @dataclass(frozen=True)
 class BearingGeometry:
     """Geometry of a rolling-element bearing (SI). roller_length_m: effective roller length (rollers only);
-    groove curvature factors f = groove radius / ball diameter (balls only; 0.52 is typical)."""
+    groove curvature factors f = groove radius / ball diameter (balls only; 0.52 is typical); quality_class: its
+    ISO 492 tolerance class, which sets the waviness and roughness a healthy bearing emits
+    (`gear_rig.model.bearings.quality`)."""
 
     n_elements: int
     element_diameter_m: float
@@ -39,6 +41,7 @@ class BearingGeometry:
     roller_length_m: float | None = None
     inner_groove_curvature: float = 0.52
     outer_groove_curvature: float = 0.52
+    quality_class: str = "normal"
 
     def __post_init__(self):
         n = self.n_elements
@@ -62,6 +65,9 @@ class BearingGeometry:
             if not 0.5 < getattr(self, name) < 1.0:
                 raise ValueError(f"{name} must be in (0.5, 1) (groove radius / ball diameter), "
                                  f"got {getattr(self, name)!r}")
+        from gear_rig.model.bearings.quality import QUALITY_CLASSES
+        if self.quality_class not in QUALITY_CLASSES:
+            raise ValueError(f"quality_class must be one of {', '.join(QUALITY_CLASSES)}, got {self.quality_class!r}")
         if n * self.element_diameter_m > math.pi * self.pitch_diameter_m:
             raise ValueError(f"{n} elements of diameter {self.element_diameter_m!r} m do not fit on the pitch circle "
                              f"of diameter {self.pitch_diameter_m!r} m")
