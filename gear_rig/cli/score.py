@@ -54,16 +54,18 @@ def _fmt(v, digits: int = 2) -> str:
 def markdown(summary: list[dict], n_runs: int, window_revs: int) -> str:
     from gear_rig.dataset.scoring import SUMMARY_INDICATORS
     head = ["fault", "size", "shaft"] + [f"AUC {i}" for i in SUMMARY_INDICATORS] + [
-        "best", "false alarms", "detected", "delay s", "verdict"]
+        "best", "false alarms", "detected", "delay s", "own: AUC", "own: false alarms", "own: detected", "verdict"]
     lines = [f"Scores of {n_runs} runs, windows of {window_revs} shaft revolutions. AUC = P(faulty window > healthy "
              f"window) at the same operating point, mean over the operating points (below 0.5: the indicator "
              f"falls). Best = the indicator with the largest worst-case separation max(AUC, 1 - AUC); its false-alarm "
-             f"and detection rates use a threshold set on held-out healthy units; delay = median from the onset.",
+             f"and detection rates use a threshold set on held-out healthy units; delay = median from the onset. "
+             f"own: the best indicator against each unit's own healthy runs (thresholds on its other run seeds).",
              "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in summary:
         cells = [f"{r['fault_kind']} {r['fault_target']}", _fmt(r["fault_size"], 3), r["shaft"]]
         cells += [_fmt(r[f"auc_{i}"]) for i in SUMMARY_INDICATORS]
         cells += [r["best_indicator"], _fmt(r["false_alarm_rate"]), _fmt(r["detection_rate"]), _fmt(r["delay_s"], 3),
+                  _fmt(r.get("auc_own")), _fmt(r.get("false_alarm_rate_own")), _fmt(r.get("detection_rate_own")),
                   r["verdict"]]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

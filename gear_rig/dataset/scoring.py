@@ -3,7 +3,11 @@ detection delay per fault kind and size against the healthy runs of the same ope
 
 Per run (`run_windows`, a Dask task): for each shaft, the vibration channel is order-tracked from the tacho
 and cut into back-to-back windows of `window_revs` revolutions of that shaft (`gear_rig.cm.shaft_records`):
-FM0, FM4, M6A, M8A, NA4 (running reference), SER, RMS, kurtosis and crest factor per window.
+FM0, FM4, M6A, M8A, NA4 (running reference), SER, RMS, kurtosis and crest factor per window, and the residual
+signal's variance and fourth moment. From those, `add_na4_star` gives every window its NA4* (Decker & Lewicki
+2003; Decker 2002, NASA TM-2002-211492): NA4 with the reference frozen at the mean residual variance of the same
+unit's healthy windows at that operating point and shaft (the fleet's healthy windows where the unit has none), the
+trend monitor's "healthy baseline" instead of the running mean of the record so far.
 
 Then (`score_table`), for every operating point (rig, speed profile, load) and fault (kind, target, size):
 
@@ -19,6 +23,13 @@ Then (`score_table`), for every operating point (rig, speed profile, load) and f
 - ``delay_s`` (runs with an onset > 0): from the onset to the end of the first window after it that exceeds
   the threshold set on the healthy units other than the run's own; the median over runs, with the share of
   runs detected at all.
+
+The same detection against the unit's own healthy runs (its own baseline, as a CM system that learns each machine
+does; ``*_own``), for every instance seed with healthy and faulty runs at the operating point:
+- ``auc_own``: the mean over those units of the AUC between the unit's faulty windows and its healthy windows;
+- ``false_alarm_rate_own``: per healthy run of the unit, the threshold is the largest window of the unit's other
+  healthy runs (other run seeds), the rate the share of the held-out run's windows beyond it; averaged;
+- ``detection_rate_own``: the share of the unit's faulty windows beyond the largest of all its healthy windows.
 """
 
 from __future__ import annotations
@@ -31,7 +42,7 @@ import numpy as np
 from gear_rig.cm import SIGNAL_INDICATORS, TSA_INDICATORS, samples_per_rev_for, shaft_records, tacho_pulse_times
 from gear_rig.dataset.faults import HEALTHY, target_shaft
 
-INDICATORS = TSA_INDICATORS + SIGNAL_INDICATORS
+INDICATORS = TSA_INDICATORS + ("na4_star",) + SIGNAL_INDICATORS
 DEFAULT_WINDOW_REVS = 4
 
 
@@ -95,11 +106,32 @@ def run_windows(row: dict, root: str, channel: str | None = None, window_revs: i
             spr = samples_per_rev_for(fs, rev_hz * ratio)
             recs = shaft_records(data[:, names.index(ch)], fs, pulses, ratio=ratio, mesh_orders=orders,
                                  window_revs=window_revs, samples_per_rev=spr,
-                                 pulses_per_rev=layout["pulses_per_rev"], t0_s=float(data[0, 0]))
+                                 pulses_per_rev=layout["pulses_per_rev"], t0_s=float(data[0, 0]), moments=True)
             for r in recs:
                 out["windows"].append({"shaft": shaft, "channel": ch, "start_s": r.start_s, "end_s": r.end_s,
                                        "first_rev": r.first_rev, **r.values})
     return out
+
+
+def add_na4_star(rows: list[dict], windows: dict) -> None:
+    """Every window's NA4* = residual_m4 / var_ref^2 (module docstring), in place; var_ref: the mean residual_var of
+    the healthy windows of the same operating point, shaft and instance seed, else of that operating point and
+    shaft; NaN for windows without the moments."""
+    healthy: dict[tuple, list[float]] = {}
+    for r in rows:
+        if r["fault_kind"] != HEALTHY:
+            continue
+        for w in windows.get(r["run_id"], []):
+            if "residual_var" in w:
+                for key in ((r["operating_point"], w["shaft"], r.get("instance_seed")),
+                            (r["operating_point"], w["shaft"], None)):
+                    healthy.setdefault(key, []).append(w["residual_var"])
+    for r in rows:
+        for w in windows.get(r["run_id"], []):
+            ref = (healthy.get((r["operating_point"], w["shaft"], r.get("instance_seed")))
+                   or healthy.get((r["operating_point"], w["shaft"], None)))
+            w["na4_star"] = (float(w["residual_m4"] / np.mean(ref) ** 2) if ref and "residual_m4" in w
+                             and np.mean(ref) > 0 else math.nan)
 
 
 # -- statistics ----------------------------------------------------------------------------------------------------
@@ -133,7 +165,9 @@ def _units(rows: list[dict]) -> tuple[str, list]:
 
 def score_table(rows: list[dict], windows: dict, indicators=INDICATORS) -> list[dict]:
     """One row per (operating point, fault kind, target, size, shaft, indicator); see the module docstring.
-    rows: index rows; windows: run_id -> list of window dicts (run_windows)."""
+    rows: index rows; windows: run_id -> list of window dicts (run_windows; NA4* is added to them here)."""
+    if "na4_star" in indicators:
+        add_na4_star(rows, windows)
     by_op: dict[str, list[dict]] = {}
     for r in rows:
         by_op.setdefault(r["operating_point"], []).append(r)
@@ -207,7 +241,38 @@ def _score_one(op, kind, target, size, shaft, ind, healthy, faulty, windows, uni
             "detected_runs": f"{detected}/{with_onset}" if with_onset else "",
             "healthy_windows": len(h_all), "faulty_windows": len(f_all),
             "healthy_mean": float(np.nanmean(h_all)) if h_all else math.nan,
-            "faulty_mean": float(np.nanmean(f_all)) if f_all else math.nan}
+            "faulty_mean": float(np.nanmean(f_all)) if f_all else math.nan,
+            **own_unit_scores(healthy, faulty, windows, shaft, ind)}
+
+
+def own_unit_scores(healthy: list[dict], faulty: list[dict], windows: dict, shaft: str, ind: str) -> dict:
+    """auc_own, false_alarm_rate_own, detection_rate_own and the units they cover (module docstring): each unit
+    (instance seed) against its own healthy runs."""
+    aucs, far, det, units = [], [], [], 0
+    for unit in sorted({r["instance_seed"] for r in faulty}):
+        own_h = [r for r in healthy if r["instance_seed"] == unit]
+        own_f = [r for r in faulty if r["instance_seed"] == unit]
+        h = _vals(own_h, windows, shaft, ind, False)
+        f = _vals(own_f, windows, shaft, ind, True)
+        a = auc(f, h)
+        if not np.isfinite(a):
+            continue
+        units += 1
+        aucs.append(a)
+        sign = -1.0 if a < 0.5 else 1.0
+        hv = np.array([sign * v for v in h if np.isfinite(v)])
+        fv = np.array([sign * v for v in f if np.isfinite(v)])
+        if hv.size and fv.size:
+            det.append(float(np.mean(fv > hv.max())))
+        for r in own_h:
+            rest = [sign * v for v in _vals([o for o in own_h if o["run_id"] != r["run_id"]], windows, shaft, ind,
+                                             False) if np.isfinite(v)]
+            held = [sign * v for v in _vals([r], windows, shaft, ind, False) if np.isfinite(v)]
+            if rest and held:
+                far.append(float(np.mean(np.asarray(held) > max(rest))))
+    return {"auc_own": float(np.mean(aucs)) if aucs else math.nan,
+            "false_alarm_rate_own": float(np.mean(far)) if far else math.nan,
+            "detection_rate_own": float(np.mean(det)) if det else math.nan, "units_own": units}
 
 
 def fault_shaft(rows: list[dict], config_yaml: str) -> dict:
@@ -219,7 +284,7 @@ def fault_shaft(rows: list[dict], config_yaml: str) -> dict:
 
 
 # -- summary ---------------------------------------------------------------------------------------------------
-SUMMARY_INDICATORS = ("fm4", "na4", "m6a", "ser", "fm0", "rms", "kurtosis", "crest_factor")
+SUMMARY_INDICATORS = ("fm4", "na4", "na4_star", "m6a", "ser", "fm0", "rms", "kurtosis", "crest_factor")
 TRIVIAL_SEPARATION = 0.99
 NO_SEPARATION = 0.65
 
@@ -257,6 +322,11 @@ def summarise(table: list[dict], shaft_of: dict) -> list[dict]:
         row["detection_rate"] = float(np.nanmean([r["detection_rate"] for r in br]))
         delays = [r["delay_s"] for r in br if np.isfinite(r["delay_s"])]
         row["delay_s"] = float(np.median(delays)) if delays else math.nan
+        own = [r["auc_own"] for r in br if np.isfinite(r.get("auc_own", math.nan))]
+        row["auc_own"] = float(np.mean(own)) if own else math.nan
+        for key in ("false_alarm_rate_own", "detection_rate_own"):
+            vals = [r[key] for r in br if np.isfinite(r.get(key, math.nan))]
+            row[key] = float(np.mean(vals)) if vals else math.nan
         best_any = max((separation(r["auc"]) for r in rs if np.isfinite(r["auc"])), default=math.nan)
         if worst[best] >= TRIVIAL_SEPARATION:
             row["verdict"] = f"trivial: {best} separates every operating point"
