@@ -133,21 +133,27 @@ def severity(b: Bench, quick: bool) -> None:
     seconds = 1.2 if quick else 2.5
     for torque in (200.0, 800.0):
         rec = b.run(1500, torque, seconds)
+        orders = b.orders("shaft1")
         revs_h = b.revolutions(rec, "acc_b1a.x")
         t_h = revs_h.mean(axis=0)
-        fm4_h = np.mean([cm.fm4(t, b.orders("shaft1")) for t in windows(revs_h, b.orders("shaft1"))])
-        print(f"3. severity, gear1 tooth 3, 1500 rpm, {torque:.0f} N m (healthy FM4 {fm4_h:.2f}):")
+        fm4_h = [cm.fm4(t, orders) for t in windows(revs_h, orders)]
+        var_h = float(np.mean([cm.residual_variance(t, orders) for t in windows(revs_h, orders)]))
+        na4_h = np.mean([cm.na4(t, orders, reference_variance=var_h) for t in windows(revs_h, orders)])
+        print(f"3. severity, gear1 tooth 3, 1500 rpm, {torque:.0f} N m (healthy FM4 {np.mean(fm4_h):.2f} +- "
+              f"{np.std(fm4_h) / math.sqrt(len(fm4_h)):.2f}, NA4* {na4_h:.2f} on its own baseline):")
         for kind, sizes in SERIES.items():
-            fm4, change = [], []
+            fm4, na4s, change = [], [], []
             for size in sizes:
                 revs = b.revolutions(b.run(1500, torque, seconds, _tooth(kind, size)), "acc_b1a.x")
                 t = revs.mean(axis=0)
-                fm4.append(float(np.mean([cm.fm4(w, b.orders("shaft1")) for w in windows(revs, b.orders("shaft1"))])))
+                ws = windows(revs, orders)
+                fm4.append(float(np.mean([cm.fm4(w, orders) for w in ws])))
+                na4s.append(float(np.mean([cm.na4(w, orders, reference_variance=var_h) for w in ws])))
                 change.append(100 * float(np.std(t - t_h) / np.std(t_h)))
-            mono = all(np.diff(fm4) > 0), all(np.diff(change) > 0)
+            mono = [all(np.diff(v) > 0) for v in (fm4, na4s, change)]
             print(f"   {kind:5s} {'/'.join(f'{s:g}' for s in sizes):>16}: FM4 {' / '.join(f'{x:.2f}' for x in fm4)}"
-                  f" (monotonic: {mono[0]}), TSA change {' / '.join(f'{x:.1f}' for x in change)} % (monotonic: "
-                  f"{mono[1]})")
+                  f" (monotonic: {mono[0]}), NA4* {' / '.join(f'{x:.2f}' for x in na4s)} ({mono[1]}), TSA change "
+                  f"{' / '.join(f'{x:.1f}' for x in change)} % ({mono[2]})")
 
 
 # -- 4 ---------------------------------------------------------------------------------------------------------------
@@ -187,10 +193,11 @@ def healthy_bearings(b: Bench, quick: bool) -> None:
 # -- 5 ---------------------------------------------------------------------------------------------------------------
 def _envelope_line(w: np.ndarray, f0: float, band) -> float:
     fe, a = cm.envelope_spectrum(w, FS, band)
-    peaks = [a[(fe > h * f0 * 0.985) & (fe < h * f0 * 1.015)].max() for h in (1, 2, 3)]
+    half = [max(0.015 * h * f0, 1.5 * fe[1]) for h in (1, 2, 3)]        # the slip's spread, at least a bin
+    peaks = [a[np.abs(fe - h * f0) <= half[h - 1]].max() for h in (1, 2, 3)]
     around = (fe > 0.3 * f0) & (fe < 3.5 * f0)
     for h in (1, 2, 3):
-        around &= ~((fe > h * f0 * 0.97) & (fe < h * f0 * 1.03))
+        around &= np.abs(fe - h * f0) > 2 * half[h - 1]
     return float(np.mean(peaks) / np.median(a[around]))
 
 

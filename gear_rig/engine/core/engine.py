@@ -18,6 +18,7 @@ import numpy as np
 
 from gear_rig.engine.base import jit
 from gear_rig.engine.base.types import Block, EngineSettings, default_sensors
+from gear_rig.engine.bearings.emission import BearingEmission
 from gear_rig.engine.bearings.loads import BearingLoads
 from gear_rig.engine.bearings.wear import with_bearing_loss
 from gear_rig.engine.core import kernels
@@ -31,6 +32,7 @@ from gear_rig.engine.core.start_state import steady_start
 from gear_rig.engine.drive.ideal import Drive
 from gear_rig.engine.faults import Faults
 from gear_rig.engine.mesh.contact import MeshContact
+from gear_rig.engine.mesh.friction import MeshFriction
 from gear_rig.engine.sensors.chain import SensorChain
 from gear_rig.engine.sensors.encoders import CHANNELS as ENCODER_CHANNELS
 from gear_rig.errors import ConfigError
@@ -93,18 +95,12 @@ class Engine:
                           if st.bearing_emission else ())
         self._defect_bearings: tuple[str, ...] = self._emitting
         self._corrected_bearings: tuple[str, ...] = ()      # with a localized defect: static correction too
-        self.bearing_emission = None
-        if self._emitting:
-            from gear_rig.engine.bearings.emission import BearingEmission
-            self.bearing_emission = BearingEmission(model, self._emitting, st.sample_rate_hz, st.instance_seed, seed,
-                                                    self.shaft_names)
+        self.bearing_emission = (BearingEmission(model, self._emitting, st.sample_rate_hz, st.instance_seed, seed,
+                                                 self.shaft_names) if self._emitting else None)
         self.bearing_defects = None          # BearingDefectSet of the faults' localized bearing defects
-        self.friction = None                 # the contact meshes' tooth friction (gear_rig/engine/mesh/friction.py)
-        self._friction_meshes: tuple[int, ...] = ()
-        if st.mesh_friction and any(t.model == 1 for t in self.contact.tables):
-            from gear_rig.engine.mesh.friction import MeshFriction
-            self.friction = MeshFriction(model, self.contact.tables, st.sample_rate_hz, seed)
-            self._friction_meshes = self.friction.meshes
+        self.friction = (MeshFriction(model, self.contact.tables, st.sample_rate_hz, seed)   # the teeth's friction
+                         if st.mesh_friction and any(t.model == 1 for t in self.contact.tables) else None)
+        self._friction_meshes: tuple[int, ...] = self.friction.meshes if self.friction is not None else ()
         self._load_key = None
         self._load_interval = -1
         self.sample_index = 0
