@@ -150,6 +150,13 @@ class EngineSettings:
     channels: the names of the channels to compute (gear_rig/engine/core/selection.py; "time" is always the first);
     None = every channel. The others are not computed, and the kept ones are the same samples as in a run of every
     channel.
+
+    bearing_emission: every bearing with rolling-element geometry emits what a healthy bearing of its quality class
+    does (varying compliance, waviness, roughness; gear_rig/engine/bearings/emission.py): its geometry errors from
+    instance_seed, its roughness and cage slip from the Engine's seed (the run's). False = bearings are linear
+    springs only (the engine before issue 21). mesh_friction: the contact meshes' sliding tooth friction, reversing
+    at the pitch point, with a friction coefficient of the run seed's and a random lubricant-film part
+    (gear_rig/engine/mesh/friction.py); False = frictionless teeth.
     """
 
     sample_rate_hz: float = 50_000.0
@@ -175,6 +182,8 @@ class EngineSettings:
     contact_loss: bool = True
     channels: tuple[str, ...] | None = None
     variability: bool = True
+    bearing_emission: bool = True
+    mesh_friction: bool = True
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self):
