@@ -76,6 +76,9 @@ planetary_stages:
          axial_damping_n_s_per_m: 5.0e2}
     sun_planet_mesh: {stiffness_n_per_m: geometry, damping_n_s_per_m: 1.0e3}   # geometry; damping assumed
     ring_planet_mesh: {stiffness_n_per_m: geometry, damping_n_s_per_m: 1.0e3}
+    ring_sensors:              # an accelerometer on the casing over the ring, at the top (docs/planetary.md)
+      - {name: ring_top, angle_deg: 90.0, housing_point: ring_top}
+    transfer_path: {window: hann, width_deg: 180.0}   # assumed: a planet's ring mesh is seen within +-90 deg
 
 gears:                         # the parallel stage (tooth counts and helix from the GRC intermediate stage)
   - {name: pinion, shaft: carrier, node: 6, teeth: 23, normal_module_m: 0.0025, helix_angle_deg: 14.0, hand: left,
@@ -89,7 +92,10 @@ meshes:
 
 bearings:                      # assumed stiffnesses; each sits in the housing point of its own name
   - {name: b_in_a, shaft: input, node: 0, kxx_n_per_m: 4.0e8, kyy_n_per_m: 4.0e8, kzz_n_per_m: 2.0e8}
-  - {name: b_in_b, shaft: input, node: 5, kxx_n_per_m: 4.0e8, kyy_n_per_m: 4.0e8}
+  # the sun floats (as in industrial planetary stages): the input shaft's second support is its floating coupling, a
+  # radially soft double gear coupling (assumed 2e6 N/m). With the sun held stiffly the parallel stage's pinion force
+  # on the carrier shaft would unload a planet; floating, the load-sharing factor is 1.02 (docs/planetary.md)
+  - {name: b_in_b, shaft: input, node: 5, kxx_n_per_m: 2.0e6, kyy_n_per_m: 2.0e6}
   - {name: b_c_a, shaft: carrier, node: 2, kxx_n_per_m: 1.0e9, kyy_n_per_m: 1.0e9, kzz_n_per_m: 4.0e8}
   - {name: b_c_b, shaft: carrier, node: 10, kxx_n_per_m: 1.0e9, kyy_n_per_m: 1.0e9}
   - {name: b_o_a, shaft: output, node: 2, kxx_n_per_m: 1.0e9, kyy_n_per_m: 1.0e9, kzz_n_per_m: 4.0e8}

@@ -175,7 +175,8 @@ def default_sensors(model, sample_rate_hz: float = 50_000.0) -> tuple[SensorSpec
     0.5 mm/s^2/sqrt(Hz); anti-alias min(10 kHz, 0.4 fs); +/-500 m/s^2, 24 bit) and an x/y proximity probe at every
     bearing, measuring the journal relative to the housing (0.05 nm/sqrt(Hz), same anti-alias, +/-1 mm, 24 bit:
     a 0.12 nm step). In a rig with a rigid housing the accelerometers sit on the bearings' shaft nodes
-    (docs/sensors.md)."""
+    (docs/sensors.md). A planetary stage's ring sensors get an accelerometer each, as those on the housing
+    (docs/planetary.md, "The transfer path")."""
     bw = min(10_000.0, 0.4 * sample_rate_hz)
     out = []
     for b in model.config.bearings:
@@ -185,4 +186,9 @@ def default_sensors(model, sample_rate_hz: float = 50_000.0) -> tuple[SensorSpec
     for b in model.config.bearings:
         out.append(SensorSpec(f"prox_{b.name}", "proximity", b.name, "xy", noise_density=5e-11,
                               bandwidth_hz=bw, range=1e-3, resolution_bits=24))
+    for stage in getattr(model.config, "planetary_stages", ()):     # planetary stages: each ring sensor (same chain)
+        for r in stage.ring_sensors:
+            out.append(SensorSpec(f"acc_{r.name}", "accelerometer", r.name, "xyz", noise_density=5e-4,
+                                  bandwidth_hz=bw, range=500.0, resolution_bits=24,
+                                  mounted_resonance_hz=MOUNTED_RESONANCE_HZ, mounted_q=MOUNTED_Q))
     return tuple(out)

@@ -129,10 +129,25 @@ class Engine:
             self._cache.close()
         self._cache = SystemCache(self.reduced, self.dt, spacing, st.max_cached_systems, origin)
         self._products = {}
-        self._fb_cols = lay.columns(["mesh_force"])[self.contact.meshes]
+        self._fb_cols = self.contact.feedback_columns(lay)
         self._bearing_cols = lay.columns(["bearing"])
         obs0 = self.n_published
         self._obs_rows = np.arange(obs0, obs0 + 2 * self.contact.n_meshes)
+        self.transfer = self._transfer_path(model)
+
+    def _transfer_path(self, model):
+        """The ring sensors' rotating transfer path (gear_rig/engine/sensors/transfer_path.py), None without one."""
+        if not any(stage.config.ring_sensors for stage in model.planetary):
+            return None
+        from gear_rig.engine.sensors.transfer_path import RingTransferPath
+        from gear_rig.model.planetary.loads import elastic_static, stage_mesh_forces
+        q = elastic_static(model, self.reduced.B[:, self.reduced.layout.slices["torque"].start])
+        n_par = len(model.train.meshes)
+        static = np.concatenate([np.zeros(n_par), stage_mesh_forces(model, q)[:, 0]])
+        first_mesh_row = 3 * len(model.config.gears)
+        path = RingTransferPath(model, self.sensor_channel_specs, self.n_ideal, lambda k: first_mesh_row + k, static,
+                                self.shaft_names)
+        return path if path else None
 
     def _system(self, speed: float):
         return self._cache.get(speed)
@@ -354,6 +369,8 @@ class Engine:
         f = self.first_dynamic
         if F is not None:   # contact meshes: the tooth force of the contact law (exactly zero when the teeth separate)
             Y[:, self._mesh_force_rows] = F
+        if self.transfer is not None:       # planetary ring sensors: the planets' passing (sensors/transfer_path.py)
+            self.transfer.apply(Y, self._block_phi[pos:end], self._block_load[pos:end])
         data[pos:end, f:f + self.n_ideal] = Y[:, :self.n_ideal]
         if self.n_sensor_rows:
             self.chain.process_rows(Y, self.n_ideal, data[pos:end], f + self.n_ideal)
@@ -456,6 +473,8 @@ class Engine:
                 self.chain.start_filters_steady(mus, y[:, self.n_ideal:self.n_published])
         if self.n_encoder_rows:
             self._twist = self._buffer("twist", (n, self.n_encoder_rows))
+        if self.transfer is not None:
+            self._block_phi, self._block_load = phi, torque * direction
         self._dynamics(u, cols, speed, theta, data)
         self._drive_channels(data, phi, speed)
         data[:, 0] = (k + np.arange(n)) * self.dt

@@ -15,7 +15,9 @@ import numpy as np
 
 from gear_rig.engine.base.types import Channel
 from gear_rig.engine.core.reduction import OutputRow, torque_dofs
+from gear_rig.engine.mesh.stage_tables import mesh_vector, stage_meshes
 from gear_rig.engine.sensors.encoders import IncrementalEncoder
+from gear_rig.engine.sensors.transfer_path import ring_sensor
 from gear_rig.errors import ConfigError
 
 
@@ -27,6 +29,13 @@ def sensor_rows(model, spec) -> np.ndarray:
     axes = ["xyz".index(d) for d in spec.directions]
     bearings = {b.name: b for b in cfg.bearings}
     with_housing = model.housing is not None
+    ring = ring_sensor(model, where)
+    if ring is not None:            # a planetary stage's ring sensor (gear_rig/engine/sensors/transfer_path.py)
+        if spec.kind == "proximity":
+            raise ConfigError(f"sensor {spec.name!r}: a ring sensor takes an accelerometer, not a proximity probe")
+        stage, sensor = ring
+        point = sensor.housing_point if sensor.housing_point is not None and with_housing else f"{stage.name}.ring"
+        return np.asarray(model.point_matrix(point))[axes]
     if where in bearings:
         S, H = model.bearing_point_matrix(where)
         if spec.kind == "proximity":
@@ -93,6 +102,9 @@ def build_outputs(model, settings, sensors, shaft_names: list[str], contact_mesh
     for k, m in enumerate(model.train.meshes):
         rows.append(OutputRow("mesh", mesh=k))
         chans.append(Channel(f"{m.name}.force", "N"))
+    for ref in stage_meshes(model):         # planetary stages: "<stage>.sun-planet<n>.force", ...
+        rows.append(OutputRow("mesh", mesh=ref.index))
+        chans.append(Channel(f"{ref.mesh.name}.force", "N"))
     n_ideal = len(rows)
     sensor_specs = []
     for s in sensors:
@@ -107,7 +119,7 @@ def build_outputs(model, settings, sensors, shaft_names: list[str], contact_mesh
     first_mesh_row = 3 * len(model.config.gears)
     mesh_force_rows = np.array([first_mesh_row + k for k in contact_meshes], dtype=np.intp)
     for k in contact_meshes:       # observed by the contact kernel, not published
-        a = np.asarray(model.mesh_vectors[k])
+        a = mesh_vector(model, k)
         rows += [OutputRow("disp", a), OutputRow("vel", a)]
     return OutputLayout(rows, tuple(chans), n_ideal, n_sensor_rows, 2 * len(encoders), n_published,
                         2 + 2 * len(shaft_names), sensor_specs, encoders, extra_first, mesh_force_rows)

@@ -14,6 +14,8 @@ Inputs u (columns of `ReducedModel.B`, physical loads f = B u on the DOFs), name
   mesh_force  dF_k per mesh (N): the tooth force minus what the linear mesh spring and damper already apply
               (the contact feedback of gear_rig.engine.mesh.kernels.contact_scan); the load on the structure is
               -a_k dF_k
+  stage_mesh_force  dF_j of each planetary stage mesh (N), the same feedback through the stage mesh's vector
+              (gear_rig/engine/mesh/stage_tables.py); an empty group for a rig without stages
 Which groups a run uses changes with the rig and the faults; a block only carries the columns in use.
 
 Basis (rigid-body rotation prescribed: the torsional rigid mode is not a coordinate): the retained elastic
@@ -47,13 +49,14 @@ from gear_rig.model.assembly import Model, rigid_body_threshold_rad2_s2
 from gear_rig.model.excitation import load_shaft, mesh_input_matrices
 
 _CORRECTION_REL_TOL = 1e-8
-INPUT_GROUPS = ("unbalance", "delta", "ddelta", "torque", "accel", "bearing", "mesh_force")
+INPUT_GROUPS = ("unbalance", "delta", "ddelta", "torque", "accel", "bearing", "mesh_force", "stage_mesh_force")
 
 
 @dataclass(frozen=True)
 class OutputRow:
     """One physical output: kind 'disp' (m) / 'vel' (m/s) / 'acc' (m/s^2) of a DOF row vector, or 'mesh' force (N)
-    of mesh k (the tooth force, including the contact correction dF_k)."""
+    of mesh k (the tooth force, including the contact correction dF_k); k >= the parallel meshes' count: the stage
+    mesh k - n_parallel (gear_rig/engine/mesh/stage_tables.py)."""
 
     kind: str
     row: np.ndarray | None = None
@@ -63,9 +66,9 @@ class OutputRow:
 class InputLayout:
     """Column slices of the named input groups (INPUT_GROUPS) of a model with nb rigid bodies and nm meshes."""
 
-    def __init__(self, n_bodies: int, n_meshes: int, n_defect_bearings: int = 0):
+    def __init__(self, n_bodies: int, n_meshes: int, n_defect_bearings: int = 0, n_stage_meshes: int = 0):
         sizes = {"unbalance": 2 * n_bodies, "delta": n_meshes, "ddelta": n_meshes, "torque": 1, "accel": 1,
-                 "bearing": 2 * n_defect_bearings, "mesh_force": n_meshes}
+                 "bearing": 2 * n_defect_bearings, "mesh_force": n_meshes, "stage_mesh_force": n_stage_meshes}
         self.slices, start = {}, 0
         for name in INPUT_GROUPS:
             self.slices[name] = slice(start, start + sizes[name])
@@ -150,7 +153,8 @@ class ReducedModel:
         nb, nm = len(bodies), len(model.train.meshes)
         self.n_bodies, self.n_meshes = nb, nm
         self.defect_bearings = tuple(defect_bearings)
-        self.layout = lay = InputLayout(nb, nm, len(self.defect_bearings))
+        stage_vectors = [m.vector for stage in model.planetary for m in stage.meshes]
+        self.layout = lay = InputLayout(nb, nm, len(self.defect_bearings), len(stage_vectors))
         B = np.zeros((n, lay.n_inputs))
         ub = lay.slices["unbalance"].start
         for i, b in enumerate(bodies):
@@ -159,6 +163,8 @@ class ReducedModel:
         Bk, Bc = mesh_input_matrices(model)
         B[:, lay.slices["delta"]], B[:, lay.slices["ddelta"]] = Bk, Bc
         B[:, lay.slices["mesh_force"]] = -np.asarray(model.mesh_vectors).T
+        if stage_vectors:
+            B[:, lay.slices["stage_mesh_force"]] = -np.array(stage_vectors).T
         bc = lay.slices["bearing"].start
         for i, name in enumerate(self.defect_bearings):
             S, H = model.bearing_point_matrix(name)
@@ -184,6 +190,8 @@ class ReducedModel:
         self.modal_B = self.basis.T @ B
         self.modal_C = self.basis.T @ model.C @ self.basis
         self.modal_G = self.basis.T @ model.G @ self.basis
+        # planetary stages: the centripetal stiffness per unit input speed squared, scheduled with G (state_space)
+        self.modal_Kc = None if model.centripetal_K is None else self.basis.T @ model.centripetal_K @ self.basis
         self.outputs = outputs
         self._build_output_parts(outputs)
 
@@ -201,6 +209,12 @@ class ReducedModel:
                 self.c_deta[i] = o.row @ self.basis
             elif o.kind == "acc":
                 self.acc_shape[i] = o.row @ self.basis
+            elif o.kind == "mesh" and o.mesh >= len(model.train.meshes):     # a planetary stage's mesh
+                sm = [m for stage in model.planetary for m in stage.meshes][o.mesh - len(model.train.meshes)]
+                self.c_eta[i] = sm.stiffness_n_per_m * (sm.vector @ self.basis)
+                self.c_deta[i] = sm.damping_n_s_per_m * (sm.vector @ self.basis)
+                self.Du_static[i, self.layout.slices["stage_mesh_force"].start + o.mesh - len(model.train.meshes)] \
+                    += 1.0
             elif o.kind == "mesh":
                 mesh = model.train.meshes[o.mesh]
                 a = model.mesh_vectors[o.mesh]
@@ -219,6 +233,8 @@ class ReducedModel:
         A = np.zeros((2 * m, 2 * m))
         A[:m, m:] = np.eye(m)
         A[m:, :m] = -np.diag(self.basis_omega2)
+        if self.modal_Kc is not None:
+            A[m:, :m] -= input_speed_rad_s ** 2 * self.modal_Kc
         A[m:, m:] = -D
         Bx = np.vstack([np.zeros_like(self.modal_B), self.modal_B])
         Cx = np.hstack([self.c_eta, self.c_deta]) + self.acc_shape @ A[m:]

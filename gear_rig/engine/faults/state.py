@@ -29,6 +29,15 @@ from dataclasses import asdict, dataclass, replace
 
 from gear_rig.engine.faults.bearing import parse_bearing_defects, validate_bearing_defects
 from gear_rig.engine.faults.checks import entries, number, required, short, unique
+from gear_rig.engine.faults.planetary import (
+    FLANKS,
+    check_flank,
+    parse_position_errors,
+    stage_gear,
+    stage_gear_names,
+    validate_position_errors,
+)
+from gear_rig.engine.faults.planetary import tooth_size_limits as stage_tooth_size_limits
 from gear_rig.errors import ConfigError
 
 TOOTH_DEFECT_KINDS = ("crack", "chip", "spall")
@@ -47,6 +56,7 @@ class ToothDefect:
     depth_fraction: float | None = None
     size_mm: float | None = None
     width_fraction: float | None = None
+    flank: str | None = None         # a planet tooth only: 'sun', 'ring' or 'both' (engine/faults/planetary.py)
 
 
 @dataclass(frozen=True)
@@ -74,17 +84,19 @@ class Faults:
     added_unbalance: tuple[AddedUnbalance, ...] = ()
     bearing_stiffness_loss: tuple[BearingStiffnessLoss, ...] = ()
     bearing_defects: tuple = ()          # gear_rig.engine.faults.bearing.BearingDefect (localized spalls)
+    planet_position_errors: tuple = ()   # gear_rig.engine.faults.planetary.PlanetPositionError
 
     @classmethod
     def from_dict(cls, d: dict | None, path: str = "faults") -> Faults:
         d = d or {}
         if not isinstance(d, dict):
             raise ConfigError(f"{path} must be a mapping, got {type(d).__name__}")
-        extra = set(d) - {"tooth_defects", "added_unbalance", "bearing_stiffness_loss", "bearing_defects"}
+        extra = set(d) - {"tooth_defects", "added_unbalance", "bearing_stiffness_loss", "bearing_defects",
+                          "planet_position_errors"}
         if extra:
             raise ConfigError(f"{path} has unknown key(s) {short(sorted(map(str, extra)))}")
         teeth = []
-        allowed = {"gear", "tooth", "severity", "kind", "depth_fraction", "size_mm", "width_fraction"}
+        allowed = {"gear", "tooth", "severity", "kind", "depth_fraction", "size_mm", "width_fraction", "flank"}
         for i, t in enumerate(entries(d, "tooth_defects", path, allowed)):
             p = f"{path}.tooth_defects[{i}]"
             tooth = required(t, "tooth", p)
@@ -107,6 +119,10 @@ class Faults:
                 opt["size_mm"] = number(t["size_mm"], f"{p}.size_mm", 0.0, 1000.0, lo_open=True)
             if t.get("width_fraction") is not None:
                 opt["width_fraction"] = number(t["width_fraction"], f"{p}.width_fraction", 0.0, 1.0, lo_open=True)
+            if t.get("flank") is not None:
+                opt["flank"] = t["flank"]
+                if opt["flank"] not in FLANKS:
+                    raise ConfigError(f"{p}.flank must be one of {FLANKS}, got {short(opt['flank'])}")
             severity = number(t.get("severity", 0.0), f"{p}.severity", 0.0, 1.0)
             gear = required(t, "gear", p)
             if not isinstance(gear, str):
@@ -126,13 +142,16 @@ class Faults:
             brg.append(BearingStiffnessLoss(str(required(b, "bearing", p)),
                                             number(required(b, "fraction", p), f"{p}.fraction", 0.0, 0.99)))
         unique(brg, lambda e: e.bearing, f"{path}.bearing_stiffness_loss", "stiffness loss")
-        return cls(tuple(teeth), tuple(unb), tuple(brg), parse_bearing_defects(d, path))
+        return cls(tuple(teeth), tuple(unb), tuple(brg), parse_bearing_defects(d, path), parse_position_errors(d, path))
 
     def to_dict(self) -> dict:
-        return {"tooth_defects": [asdict(t) for t in self.tooth_defects],
-                "added_unbalance": [asdict(u) for u in self.added_unbalance],
-                "bearing_stiffness_loss": [asdict(b) for b in self.bearing_stiffness_loss],
-                "bearing_defects": [b.to_dict() for b in self.bearing_defects]}
+        out = {"tooth_defects": [_tooth_dict(t) for t in self.tooth_defects],
+               "added_unbalance": [asdict(u) for u in self.added_unbalance],
+               "bearing_stiffness_loss": [asdict(b) for b in self.bearing_stiffness_loss],
+               "bearing_defects": [b.to_dict() for b in self.bearing_defects]}
+        if self.planet_position_errors:     # only when set: a parallel rig's labels stay as they were
+            out["planet_position_errors"] = [e.to_dict() for e in self.planet_position_errors]
+        return out
 
     def resolved(self, model) -> Faults:
         """The same faults with every tooth defect's physical size and width filled in (from its severity where
@@ -141,14 +160,22 @@ class Faults:
         self.validate_for(model)
         out = []
         for i, t in enumerate(self.tooth_defects):
-            gear = model.config.gear(t.gear)
             width = t.width_fraction if t.width_fraction is not None else DEFAULT_WIDTH[t.kind]
             p = f"faults.tooth_defects[{i}]"
-            try:
-                limits = tooth_size_limits(model, t.gear)
-                path_m = path_of_contact_m(model, t.gear)
-            except ValueError:      # no tooth geometry (a gear given by mass and inertias): sizes as given
-                limits, path_m = {"depth_fraction": 0.95, "size_mm": math.inf}, 0.0
+            if stage_gear(model.config, t.gear) is not None:     # a planetary stage's sun, ring or planet
+                limits, path_m = stage_tooth_size_limits(model, t.gear)
+                sg = stage_gear(model.config, t.gear)
+                stage = model.config.planetary_stages[sg.stage]
+                addendum_m = (stage.ring_addendum if sg.role == "ring" else stage.addendum_coefficient) \
+                    * stage.normal_module_m
+            else:
+                gear = model.config.gear(t.gear)
+                addendum_m = gear.addendum_coefficient * gear.normal_module_m
+                try:
+                    limits = tooth_size_limits(model, t.gear)
+                    path_m = path_of_contact_m(model, t.gear)
+                except ValueError:      # no tooth geometry (a gear given by mass and inertias): sizes as given
+                    limits, path_m = {"depth_fraction": 0.95, "size_mm": math.inf}, 0.0
             if t.kind == "crack":
                 depth = t.depth_fraction if t.depth_fraction is not None else CRACK_DEPTH_PER_SEVERITY * t.severity
                 deepest = limits["depth_fraction"]
@@ -160,7 +187,7 @@ class Faults:
             if t.size_mm is not None:
                 size = t.size_mm
             elif t.kind == "chip":
-                size = t.severity * gear.addendum_coefficient * gear.normal_module_m * 1e3
+                size = t.severity * addendum_m * 1e3
             else:
                 size = t.severity * 0.5 * path_m * 1e3
             longest = limits["size_mm"]
@@ -175,11 +202,15 @@ class Faults:
         cfg = model.config
         gears = {g.name: g for g in cfg.gears}
         for i, t in enumerate(self.tooth_defects):
-            if t.gear not in gears:
-                raise ConfigError(f"faults.tooth_defects[{i}].gear {t.gear!r} is not a gear; have {sorted(gears)}")
-            if t.tooth >= gears[t.gear].teeth:
-                raise ConfigError(f"faults.tooth_defects[{i}].tooth must be < {gears[t.gear].teeth} "
+            staged = stage_gear(cfg, t.gear)
+            if t.gear not in gears and staged is None:
+                raise ConfigError(f"faults.tooth_defects[{i}].gear {t.gear!r} is not a gear; have "
+                                  f"{sorted(gears) + stage_gear_names(cfg)}")
+            teeth = staged.teeth if staged is not None else gears[t.gear].teeth
+            if t.tooth >= teeth:
+                raise ConfigError(f"faults.tooth_defects[{i}].tooth must be < {teeth} "
                                   f"(teeth of {t.gear!r}), got {t.tooth}")
+            check_flank(t.flank, staged, f"faults.tooth_defects[{i}]")
         bodies = {b.name for b in cfg.rigid_bodies}
         for i, u in enumerate(self.added_unbalance):
             if u.body not in bodies:
@@ -192,6 +223,15 @@ class Faults:
                                   f"have {sorted(bearings)}")
         if self.bearing_defects:
             validate_bearing_defects(tuple(self.bearing_defects), model)
+        if self.planet_position_errors:
+            validate_position_errors(self.planet_position_errors, cfg)
+
+
+def _tooth_dict(t: ToothDefect) -> dict:
+    d = asdict(t)
+    if d["flank"] is None:      # only planet teeth have one (a parallel rig's labels stay as they were)
+        del d["flank"]
+    return d
 
 
 def fault_label_json(faults_dict: dict, sim_time_s: float, sample_index: int) -> str:

@@ -71,7 +71,20 @@ class MeshContact:
         shafts = [s.name for s in self.model.config.shafts]
         self._driving_shaft = [shafts.index(self.model.config.gear(self.model.train.meshes[t.mesh].driving_gear).shaft)
                                for t in tables]
+        if self.model.planetary:    # the stages' meshes after the parallel ones (engine/mesh/stage_tables.py)
+            from gear_rig.engine.mesh.stage_tables import build_stage_tables
+            stage = build_stage_tables(self.model, self.settings, faults, self._cache, self._instance_cache)
+            tables = tables + stage
+            self._driving_shaft += [-1] * len(stage)
         return tables
+
+    def feedback_columns(self, layout) -> np.ndarray:
+        """The input columns of the contact meshes' feedback dF: a parallel mesh's in the `mesh_force` group, a stage
+        mesh's in `stage_mesh_force` (core/reduction.py)."""
+        n_par = len(self.model.train.meshes)
+        mf = layout.slices["mesh_force"].start
+        sf = layout.slices["stage_mesh_force"].start if "stage_mesh_force" in layout.slices else 0
+        return np.array([mf + k if k < n_par else sf + k - n_par for k in self.meshes], dtype=np.intp)
 
     def set_faults(self, faults) -> None:
         if not self.tables:
@@ -89,8 +102,9 @@ class MeshContact:
         d0, dd0 = layout.slices["delta"].start, layout.slices["ddelta"].start
         delta = np.zeros((n, self.n_meshes))
         ddelta = np.zeros((n, self.n_meshes))
+        n_par = len(self.model.train.meshes)
         for j, k in enumerate(self.meshes):
-            if d0 + k in where:
+            if k < n_par and d0 + k in where:     # (a stage mesh has no displacement excitation input)
                 delta[:, j] = u[:, where[d0 + k]]
                 ddelta[:, j] = u[:, where[dd0 + k]]
         return delta, ddelta
@@ -106,8 +120,8 @@ class MeshContact:
         from gear_rig.model.excitation import mesh_excitations
         exc = mesh_excitations(self.model)
         for j, t in enumerate(self.tables):
-            if t.model != 1 or self._driving_shaft[j] != shaft:
-                continue
+            if t.model != 1 or self._driving_shaft[j] != shaft:     # (stage meshes: -1, their periodic part is left to
+                continue                                            # the start transient)
             ratio = self.model.train.speed_ratio[self.model.config.shafts[shaft].name]
             phase = t.phase_rate / ratio * theta + t.phase_offset      # theta is this shaft's own angle
             ideal = MeshTables(**{**t.__dict__, "v1": np.zeros_like(t.v1), "v2": np.zeros_like(t.v2),

@@ -11,12 +11,15 @@ from gear_rig.errors import ConfigError
 from gear_rig.model.planetary.kinematics import assembly_defect
 from gear_rig.model.planetary.spec import (
     ROLES,
+    WINDOWS,
     CentralMember,
     PlanetaryStage,
     PlanetBearing,
     Planets,
+    RingSensor,
     StageMeshSpec,
     Support,
+    TransferPath,
 )
 from gear_rig.model.schema import Section, quote
 
@@ -107,7 +110,10 @@ def _mesh(sec: Section | None, path: str) -> StageMeshSpec:
         raise ConfigError(f"{path} is required")
     from_geometry = sec.has("stiffness_n_per_m") and sec.raw("stiffness_n_per_m") == "geometry"
     k = float("nan") if from_geometry else sec.number("stiffness_n_per_m", gt=0, le=MAX_STIFFNESS)
-    spec = StageMeshSpec(k, sec.number("damping_n_s_per_m", 0.0, ge=0, le=MAX_STIFFNESS), from_geometry)
+    spec = StageMeshSpec(k, sec.number("damping_n_s_per_m", 0.0, ge=0, le=MAX_STIFFNESS), from_geometry,
+                         sec.string("mesh_model", "contact", choices=("contact", "linear")),
+                         sec.string("tooth_stiffness", "potential_energy", choices=("potential_energy", "constant")),
+                         sec.number("backlash_m", ge=0, le=0.01) if sec.has("backlash_m") else None)
     sec.finish()
     return spec
 
@@ -152,6 +158,32 @@ def _planets(sec: Section, pitch_d: float, width: float, rho: float) -> Planets:
     bearing = _bearing(sec.section("bearing"))
     sec.finish()
     return Planets(count, teeth, angles, m, ip, idm, bearing, bore)
+
+
+def _ring_sensors(sec: Section, ring: CentralMember) -> tuple[tuple[RingSensor, ...], TransferPath]:
+    """`ring_sensors` (accelerometer positions on a fixed ring) and the `transfer_path` they see the meshes through."""
+    sensors = []
+    for item in sec.sections("ring_sensors", []):
+        name = item.string("name")
+        if any(s.name == name for s in sensors):
+            raise ConfigError(f"{item.key_path('name')} {quote(name)} is already a ring sensor of this stage")
+        angle = math.radians(item.number("angle_deg", ge=-360, le=360))
+        point = item.string("housing_point") if item.has("housing_point") else None
+        item.finish()
+        sensors.append(RingSensor(name, angle, point))
+    if sensors and not ring.fixed:
+        raise ConfigError(f"{sec.key_path('ring_sensors')}: a ring sensor sits on a fixed ring (the planets pass it); "
+                          "this ring turns")
+    path = TransferPath()
+    tp = sec.section("transfer_path", None)
+    if tp is not None:
+        if not sensors:
+            raise ConfigError(f"{sec.key_path('transfer_path')} is for the ring_sensors; give some, or remove it")
+        path = TransferPath(tp.string("window", "hann", choices=WINDOWS),
+                            math.radians(tp.number("width_deg", 180.0, gt=0, le=360)),
+                            tp.number("local_mass_kg", gt=0, le=1e7) if tp.has("local_mass_kg") else None)
+        tp.finish()
+    return tuple(sensors), path
 
 
 def _check_spacing(sec: Section, stage: PlanetaryStage) -> None:
@@ -223,9 +255,11 @@ def parse_stage(sec: Section, shafts: dict, materials: dict) -> PlanetaryStage:
                           "would lock the stage; put them on two shafts")
     sp = _mesh(sec.section("sun_planet_mesh", None), sec.key_path("sun_planet_mesh"))
     rp = _mesh(sec.section("ring_planet_mesh", None), sec.key_path("ring_planet_mesh"))
+    sensors, path = _ring_sensors(sec, ring)
     sec.finish()
     stage = PlanetaryStage(name, sun, ring, carrier, planets, module, pressure, helix, hand, width, sp, rp, **tooth,
-                           accuracy_grade=grade, ring_addendum_coefficient=ring_ha)
+                           accuracy_grade=grade, ring_addendum_coefficient=ring_ha,
+                           material=materials[material_name], ring_sensors=sensors, transfer_path=path)
     _check_spacing(sec, stage)
     return _geometry_stiffness(sec, stage, materials[material_name])
 
@@ -260,6 +294,10 @@ def parse_stages(doc: Section, shafts: dict, materials: dict, taken: set) -> tup
         stage = parse_stage(item, shafts, materials)
         if stage.name in taken or any(s.name == stage.name for s in stages):
             raise ConfigError(f"{item.key_path('name')} {quote(stage.name)} is already used")
+        for sensor in stage.ring_sensors:
+            if sensor.name in taken or any(r.name == sensor.name for s in stages for r in s.ring_sensors):
+                raise ConfigError(f"{item.key_path('ring_sensors')}: {quote(sensor.name)} is already used (a "
+                                  "sensor location names one place)")
         stages.append(stage)
     used = {}
     for i, stage in enumerate(stages):
@@ -276,6 +314,15 @@ def resolve_member_points(stages: tuple[PlanetaryStage, ...], housing) -> tuple[
     """Each fixed member's housing point must exist in a lumped or modal housing (a rigid housing is ground), and a
     modal housing's point must give rotations (the support holds tilt and torsion)."""
     names = housing.point_names
+    for i, stage in enumerate(stages):
+        for j, sensor in enumerate(stage.ring_sensors):
+            where = f"planetary_stages[{i}].ring_sensors[{j}]"
+            if sensor.housing_point is not None and sensor.housing_point not in names:
+                raise ConfigError(f"{where}.housing_point {sensor.housing_point!r} is not a housing point (housing "
+                                  f"points: {', '.join(names) or 'none: the housing is rigid'})")
+            if sensor.name in names and sensor.name != sensor.housing_point:
+                raise ConfigError(f"{where}.name {sensor.name!r} is a housing point's name (a sensor location "
+                                  "must name one place; it may be its own housing_point)")
     if not names:
         return stages
     for i, stage in enumerate(stages):

@@ -63,11 +63,17 @@ class PlanetBearing:
 @dataclass(frozen=True)
 class StageMeshSpec:
     """Mean stiffness (model units: along the element's line of action, as a parallel mesh) and damping of every
-    sun-planet or every ring-planet mesh. from_geometry: the stiffness was computed from the tooth geometry."""
+    sun-planet or every ring-planet mesh. from_geometry: the stiffness was computed from the tooth geometry.
+    In the engine (as a parallel mesh's keys): mesh_model 'contact' (tooth contact per sample) or 'linear' (the mean
+    stiffness only); tooth_stiffness 'potential_energy' (the pair's stiffness along the path) or 'constant';
+    backlash_m along the line of action, None = the recommended minimum for the centre distance and module."""
 
     stiffness_n_per_m: float
     damping_n_s_per_m: float = 0.0
     from_geometry: bool = False
+    mesh_model: str = "contact"
+    tooth_stiffness: str = "potential_energy"
+    backlash_m: float | None = None
 
 
 @dataclass(frozen=True)
@@ -86,6 +92,31 @@ class Planets:
         step = 2.0 * math.pi / self.count
         return all(abs(math.remainder(a - self.angles_rad[0] - k * step, 2.0 * math.pi)) < 1e-9
                    for k, a in enumerate(self.angles_rad))
+
+
+WINDOWS = ("hann", "rectangular", "tukey")
+
+
+@dataclass(frozen=True)
+class RingSensor:
+    """An accelerometer position on a fixed ring's outside (docs/planetary.md, "The transfer path"): `name` (a sensor
+    location), its angle about the stage axis in the rig axes (rad, from x) and the housing point whose motion it
+    shares (None: the ring body's own translation)."""
+
+    name: str
+    angle_rad: float
+    housing_point: str | None = None
+
+
+@dataclass(frozen=True)
+class TransferPath:
+    """How a ring sensor sees each ring-planet mesh (McFadden & Smith 1985; Inalpolat & Kahraman 2009): the mesh's
+    dynamic force through the window w(angular distance of the planet from the sensor) of shape `window` and full
+    width width_rad, divided by local_mass_kg (None: the ring's mass), along the sensor's radial direction."""
+
+    window: str = "hann"
+    width_rad: float = math.pi
+    local_mass_kg: float | None = None
 
 
 @dataclass(frozen=True)
@@ -112,6 +143,9 @@ class PlanetaryStage:
     root_radius_coefficient: float = 0.38
     accuracy_grade: int | None = None
     ring_addendum_coefficient: float | None = None   # None: addendum_coefficient (a shortened ring tip is common)
+    material: object | None = None                   # the rig file's material of the gears (tooth stiffness)
+    ring_sensors: tuple[RingSensor, ...] = ()
+    transfer_path: TransferPath = TransferPath()
 
     @property
     def ring_addendum(self) -> float:
