@@ -72,8 +72,14 @@ planetary_stages:
       first_angle_deg: 90.0    # planet 1 at the top, the others at 210 and 330 deg
       bore_diameter_m: 0.045   # assumed: the planet bearing's outer ring
       bearing:                 # assumed: a pair of cylindrical roller bearings 30 mm apart on each pin
-        {radial_n_per_m: 5.0e8, axial_n_per_m: 1.0e8, tilt_n_m_per_rad: 1.1e5, radial_damping_n_s_per_m: 1.0e3,
-         axial_damping_n_s_per_m: 5.0e2}
+        radial_n_per_m: 5.0e8
+        axial_n_per_m: 1.0e8
+        tilt_n_m_per_rad: 1.1e5
+        radial_damping_n_s_per_m: 1.0e3
+        axial_damping_n_s_per_m: 5.0e2
+        rolling_elements:      # assumed: 13 rollers of 6 x 8 mm on a 33 mm pitch circle (for planet-bearing defects)
+          {kind: roller, count: 13, element_diameter_m: 0.006, pitch_diameter_m: 0.033, roller_length_m: 0.008,
+           radial_clearance_m: 1.0e-5}
     sun_planet_mesh: {stiffness_n_per_m: geometry, damping_n_s_per_m: 1.0e3}   # geometry; damping assumed
     ring_planet_mesh: {stiffness_n_per_m: geometry, damping_n_s_per_m: 1.0e3}
     ring_sensors:              # an accelerometer on the casing over the ring, at the top (docs/planetary.md)

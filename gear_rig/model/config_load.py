@@ -487,7 +487,8 @@ def _parse(doc: Section, text: str) -> RigConfig:
     _unique_bodies(disks, list(gears.values()))
     bearings = _unique([_bearing(s, shafts) for s in doc.sections("bearings", [])], "bearings")
     meshes = _unique([_mesh(s, gears) for s in doc.sections("meshes", [])], "meshes")
-    stages = parse_stages(doc, shafts, materials, set(shafts) | set(gears) | {d.name for d in disks} | set(bearings))
+    stages = parse_stages(doc, shafts, materials, set(shafts) | set(gears) | {d.name for d in disks} | set(bearings),
+                          rolling_elements=_rolling_elements)
     bodies = {b.name: b for b in disks} | gears
     drive = parse_drive(doc.section("drive"), shafts, bodies, bearings)
     damping = _damping(doc.section("damping", None))

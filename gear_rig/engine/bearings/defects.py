@@ -249,10 +249,12 @@ class BearingDefectSource:
     shaft; the housing point takes its negative. record_events: keep every impact's record in `events`."""
 
     def __init__(self, defect: BearingDefect, geometry: BearingGeometry, sample_rate_hz: float, seed=0, *,
-                 stiffness_constant: float | None = None, record_events: bool = False):
+                 stiffness_constant: float | None = None, record_events: bool = False,
+                 model: DefectModel | None = None):
         self.defect, self.geometry = defect, geometry
         self.sample_rate_hz = float(sample_rate_hz)
-        self.model = defect_model(defect, geometry, stiffness_constant)
+        # model: the kernel's numbers given directly (a planet bearing's, gear_rig/engine/bearings/planet_defects.py)
+        self.model = defect_model(defect, geometry, stiffness_constant) if model is None else model
         self._p = self.model.params(self.sample_rate_hz)
         self._state = np.zeros(N_STATE)
         self._tail = np.zeros((int(math.ceil(MAX_PULSE_S * self.sample_rate_hz + MIN_PULSE_SAMPLES)) + 4, 2))
@@ -410,16 +412,33 @@ class BearingDefectSet:
 
     def __init__(self, model, defects: tuple[BearingDefect, ...], sample_rate_hz: float, seed: int,
                  shaft_names, *, record_events: bool = False, previous: BearingDefectSet | None = None):
+        from gear_rig.engine.bearings.planet_defects import PlanetAngle, planet_bearing, planet_defect_model
+        from gear_rig.engine.faults.bearing import defect_bearing_names
         validate_bearing_defects(tuple(defects), model)
         by_name = {b.name: b for b in model.config.bearings}
-        self.bearings = tuple(b.name for b in model.config.bearings if any(d.bearing == b.name for d in defects))
-        self.shaft_index = np.array([list(shaft_names).index(by_name[b].shaft) for b in self.bearings], dtype=int)
+        self.bearings = defect_bearing_names(model, defects)     # the rig's bearings, then planet bearings
+        self.shaft_index = np.array([list(shaft_names).index(by_name[b].shaft) if b in by_name else -1
+                                     for b in self.bearings], dtype=int)
+        # a planet bearing's rotating race is its planet (relative to the carrier): its angle from the input's
+        self.planet_angles = {}
+        for b in self.bearings:
+            if b not in by_name:
+                stage, _ = planet_bearing(model, b)
+                self.planet_angles[b] = (previous.planet_angles.get(b) if previous is not None else None) or \
+                    PlanetAngle(stage.train.speed_ratio["planet_relative"], list(shaft_names).index(
+                        model.config.drive.shaft))
         # a defect that `previous` already has keeps its source (state, slip stream, pulses in flight): changing
         # the other defects does not change its impacts
         kept = {src.defect: src for _, src in (previous.sources if previous is not None else ())}
-        self.sources = [(self.bearings.index(d.bearing),
-                         kept.get(d) or BearingDefectSource(d, by_name[d.bearing].rolling_elements, sample_rate_hz,
-                                                            seed, record_events=record_events)) for d in defects]
+
+        def source(d):
+            if d.bearing in by_name:
+                return BearingDefectSource(d, by_name[d.bearing].rolling_elements, sample_rate_hz, seed,
+                                           record_events=record_events)
+            geometry = planet_bearing(model, d.bearing)[0].config.planets.bearing.rolling_elements
+            return BearingDefectSource(d, geometry, sample_rate_hz, seed, record_events=record_events,
+                                       model=planet_defect_model(d, geometry))
+        self.sources = [(self.bearings.index(d.bearing), kept.get(d) or source(d)) for d in defects]
 
     def set_loads(self, loads: dict) -> None:
         """loads[bearing] = (static radial load in N, direction in which the shaft presses on the bearing, rad)."""
@@ -430,7 +449,12 @@ class BearingDefectSet:
         n = angles_rad.shape[0]
         out = np.zeros((n, len(self.bearings), 2))
         buf = np.empty((n, 2))
+        planets = {name: p.step(angles_rad, speeds_rad_s) for name, p in self.planet_angles.items()}
         for b, src in self.sources:
             s = self.shaft_index[b]
+            if s < 0:           # a planet bearing: the planet's angle and speed relative to the carrier
+                angle, speed = planets[self.bearings[b]]
+                out[:, b] += src.step(angle, speed, buf)
+                continue
             out[:, b] += src.step(angles_rad[:, s], speeds_rad_s[:, s], buf)
         return out

@@ -11,6 +11,9 @@ prescribed; neither load does work on it), the bearing's force on its housing is
 stiffness, L its shaft-minus-housing motion), and its x, y part gives the radial load and the direction in which
 the shaft presses on the bearing (the centre of the load zone).
 
+A planet bearing's load (`<stage>.planet<n>`) is the pin's force on its planet in the carrier frame from the same
+static solution (`gear_rig.model.planetary.loads`): the direction in which the pin presses on the elements.
+
 Assumptions: the static load of the commanded load torque, updated every 512 samples (the engine's
 LOAD_ZONE_SAMPLES; the dynamic mesh and unbalance forces, a motor drive's load fluctuation and ripple do not move
 the load zone); a horizontal rig (gravity along -y); the mean tooth force of a contact mesh is the linear mesh's
@@ -48,7 +51,13 @@ class BearingLoads:
         by_name = {b.name: b for b in model.config.bearings}
         self.gravity_n = np.zeros((len(self.bearings), 2))
         self.per_torque_n = np.zeros((len(self.bearings), 2))
+        planets = _planet_bearings(model)
         for i, name in enumerate(self.bearings):
+            if name in planets:     # a planet bearing: the pin's push on the planet (bearings/planet_defects.py)
+                from gear_rig.model.planetary.loads import planet_bearing_forces
+                f = -planet_bearing_forces(model, q)[planets[name]]
+                self.per_torque_n[i] = f[:, 1]   # the planet's weight turns with the carrier: not in it
+                continue
             L = model.bearing_relative_matrix(name)
             f = (bearing_stiffness(by_name[name]) @ (L @ q))[:2]
             self.gravity_n[i], self.per_torque_n[i] = f[:, 0], f[:, 1]
@@ -61,3 +70,13 @@ class BearingLoads:
         f = self.force_n(torque_x_direction)
         return {b: (float(math.hypot(*f[i])), float(math.atan2(f[i, 1], f[i, 0])))
                 for i, b in enumerate(self.bearings)}
+
+
+def _planet_bearings(model) -> dict:
+    """{'<stage>.planet<n>': its row in `planet_bearing_forces`} of the model's stages."""
+    out, k = {}, 0
+    for stage in getattr(model, "planetary", ()):
+        for n in range(stage.config.planets.count):
+            out[f"{stage.name}.planet{n + 1}"] = k
+            k += 1
+    return out

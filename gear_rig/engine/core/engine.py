@@ -30,6 +30,7 @@ from gear_rig.engine.core.schedule import SystemCache, auto_spacing_rad_s
 from gear_rig.engine.core.start_state import steady_start
 from gear_rig.engine.drive.ideal import Drive
 from gear_rig.engine.faults import Faults
+from gear_rig.engine.faults.bearing import defect_bearing_names
 from gear_rig.engine.mesh.contact import MeshContact
 from gear_rig.engine.sensors.chain import SensorChain
 from gear_rig.engine.sensors.encoders import CHANNELS as ENCODER_CHANNELS
@@ -230,8 +231,7 @@ class Engine:
         """The complete fault state from the next sample on (docs/engine.md: Faults)."""
         faults = faults if isinstance(faults, Faults) else Faults.from_dict(faults)
         faults = faults.resolved(self.base_model)
-        defect_bearings = tuple(b.name for b in self.base_model.config.bearings
-                                if any(d.bearing == b.name for d in faults.bearing_defects))
+        defect_bearings = defect_bearing_names(self.base_model, faults.bearing_defects)     # (planet bearings last)
         if (faults.bearing_stiffness_loss != self._faults.bearing_stiffness_loss
                 or defect_bearings != self._defect_bearings):
             # a new reduction: stiffness loss changes the model, a defect bearing adds input columns

@@ -59,7 +59,10 @@ class InputBuilder:
             for k, extra in extra_eccentricity.items():
                 self.ecc[k] = self.ecc[k] + [(self.shafts.index(cfg.gear(g.name).shaft), g) for g in extra]
         self.defects = []
+        gear_names = {g.name for g in cfg.gears}
         for d in faults.tooth_defects:
+            if d.gear not in gear_names:    # a planetary stage's gear: tooth geometry of its contact meshes only
+                continue
             gear = cfg.gear(d.gear)
             for k, m in enumerate(model.train.meshes):
                 if (d.gear not in (m.driving_gear, m.driven_gear) or k in self.contact_meshes

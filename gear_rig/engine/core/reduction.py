@@ -95,6 +95,19 @@ def _correction_vectors(model: Model, S: np.ndarray) -> tuple[np.ndarray, np.nda
     return T @ theta, w2
 
 
+def _planet_bearing_rows(model: Model, name: str) -> np.ndarray | None:
+    """L [2, n_dof]: x, y of planet `<stage>.planet<n>` relative to its pin (carrier frame), None for another name."""
+    for stage in model.planetary:
+        for n, dofs in enumerate(stage.planet_dofs):
+            if name == f"{stage.name}.planet{n + 1}":
+                from gear_rig.model.planetary.elements import planet_bearing_relative
+                L = np.zeros((2, model.n_dof))
+                local = planet_bearing_relative(stage.config.planets.angles_rad[n], stage.config.carrier_radius_m)
+                np.add.at(L, (slice(None), np.concatenate([dofs, stage.member_dofs["carrier"]])), local[:2])
+                return L
+    return None
+
+
 def _drive_dof(model: Model, name: str) -> int | None:
     """The global index of the drive's 'motor' or 'load' DOF (drive kind motor), None without one."""
     return model.drive_dof(name)
@@ -167,6 +180,10 @@ class ReducedModel:
             B[:, lay.slices["stage_mesh_force"]] = -np.array(stage_vectors).T
         bc = lay.slices["bearing"].start
         for i, name in enumerate(self.defect_bearings):
+            planet = _planet_bearing_rows(model, name)
+            if planet is not None:      # a planet bearing: +f on the pin, -f on the planet (bearings/planet_defects.py)
+                B[:, bc + 2 * i:bc + 2 * i + 2] = -planet.T
+                continue
             S, H = model.bearing_point_matrix(name)
             B[:, bc + 2 * i:bc + 2 * i + 2] = (S[:2] - H[:2]).T
         ratio = model.train.speed_ratio

@@ -83,10 +83,21 @@ def validate_bearing_defects(defects: tuple[BearingDefect, ...], model, path: st
     """ConfigError if a defect names a bearing the model does not have, one without rolling-element geometry, or is
     larger than that bearing takes (`max_size_mm`)."""
     bearings = {b.name: b for b in model.config.bearings}
+    planets = planet_bearing_geometries(model)
     for i, e in enumerate(defects):
         p = f"{path}.bearing_defects[{i}]"
-        if e.bearing not in bearings:
-            raise ConfigError(f"{p}.bearing {e.bearing!r} is not a bearing; have {sorted(bearings)}")
+        if e.bearing not in bearings and e.bearing not in planets:
+            raise ConfigError(f"{p}.bearing {e.bearing!r} is not a bearing; have {sorted(bearings) + list(planets)}")
+        if e.bearing in planets:        # a planet bearing (gear_rig/engine/bearings/planet_defects.py)
+            geometry = planets[e.bearing]
+            if geometry is None:
+                raise ConfigError(f"{p}.bearing {e.bearing!r}: the planets' bearing has no rolling-element geometry "
+                                  "(give planets.bearing a rolling_elements group in the rig file)")
+            largest = max_size_mm(geometry)
+            if e.size_mm > largest:
+                raise ConfigError(f"{p}.size_mm must be <= {largest:g} (half the element diameter of {e.bearing!r}), "
+                                  f"got {e.size_mm!r}")
+            continue
         geometry = bearings[e.bearing].rolling_elements
         if geometry is None:
             with_geometry = sorted(n for n, b in bearings.items() if b.rolling_elements is not None)
@@ -96,3 +107,18 @@ def validate_bearing_defects(defects: tuple[BearingDefect, ...], model, path: st
         if e.size_mm > largest:
             raise ConfigError(f"{p}.size_mm must be <= {largest:g} (half the element diameter of {e.bearing!r}), "
                               f"got {e.size_mm!r}")
+
+
+def planet_bearing_geometries(model) -> dict:
+    """{'<stage>.planet<n>': the planets' rolling-element geometry or None} of the model's planetary stages."""
+    cfg = getattr(model, "config", model)
+    return {f"{stage.name}.planet{n + 1}": stage.planets.bearing.rolling_elements
+            for stage in getattr(cfg, "planetary_stages", ()) for n in range(stage.planets.count)}
+
+
+def defect_bearing_names(model, defects) -> tuple[str, ...]:
+    """The bearings with a localized defect, in the engine's order: the rig's bearings in rig order, then the planet
+    bearings in stage and planet order (the input columns of the defect forces follow it)."""
+    named = {d.bearing for d in defects}
+    return tuple(b.name for b in model.config.bearings if b.name in named) + tuple(
+        n for n in planet_bearing_geometries(model) if n in named)

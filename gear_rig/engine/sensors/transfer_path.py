@@ -108,7 +108,8 @@ class RingTransferPath:
             stage, sensor = found
             position = sum(1 for s in sensor_specs[:j] if s is spec)
             direction = spec.directions[position]
-            if position == 0 and sensor.housing_point is None and not stage.config.carrier.fixed:
+            on_ring = sensor.housing_point is None or model.housing is None
+            if position == 0 and on_ring and not stage.config.carrier.fixed:
                 if "x" not in spec.directions or "y" not in spec.directions:
                     from gear_rig.errors import ConfigError
                     raise ConfigError(f"sensor {spec.name!r}: a sensor on the ring body measures x and y (its "

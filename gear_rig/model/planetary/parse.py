@@ -118,13 +118,23 @@ def _mesh(sec: Section | None, path: str) -> StageMeshSpec:
     return spec
 
 
-def _bearing(sec: Section) -> PlanetBearing:
+def _bearing(sec: Section, rolling_elements=None, bore_m: float | None = None) -> PlanetBearing:
+    geometry = None
+    rolling = sec.section("rolling_elements", None)
+    if rolling is not None:
+        if rolling_elements is None:
+            raise ConfigError(f"{sec.key_path('rolling_elements')}: not read here")
+        geometry = rolling_elements(rolling, 0.0)     # the pin: no journal to clear
+        outer = geometry.pitch_diameter_m + geometry.element_diameter_m * math.cos(geometry.contact_angle_rad)
+        if bore_m is not None and outer >= bore_m:
+            raise ConfigError(f"{sec.key_path('rolling_elements')}: the outer raceway ({outer:g} m) must be inside "
+                              f"the planets' bore ({bore_m:g} m)")
     b = PlanetBearing(sec.number("radial_n_per_m", gt=0, le=MAX_STIFFNESS),
                       sec.number("axial_n_per_m", gt=0, le=MAX_STIFFNESS),
                       sec.number("tilt_n_m_per_rad", gt=0, le=MAX_STIFFNESS),
                       sec.number("radial_damping_n_s_per_m", 0.0, ge=0, le=MAX_STIFFNESS),
                       sec.number("axial_damping_n_s_per_m", 0.0, ge=0, le=MAX_STIFFNESS),
-                      sec.number("tilt_damping_n_m_s_per_rad", 0.0, ge=0, le=MAX_STIFFNESS))
+                      sec.number("tilt_damping_n_m_s_per_rad", 0.0, ge=0, le=MAX_STIFFNESS), geometry)
     sec.finish()
     return b
 
@@ -142,7 +152,7 @@ def _angles(sec: Section, count: int) -> tuple[float, ...]:
     return tuple(math.radians(first + 360.0 * n / count) for n in range(count))
 
 
-def _planets(sec: Section, pitch_d: float, width: float, rho: float) -> Planets:
+def _planets(sec: Section, pitch_d: float, width: float, rho: float, rolling_elements=None) -> Planets:
     count = sec.integer("count", ge=MIN_PLANETS, le=MAX_PLANETS)
     teeth = sec.integer("teeth", ge=5, le=MAX_TEETH)
     angles = _angles(sec, count)
@@ -155,7 +165,7 @@ def _planets(sec: Section, pitch_d: float, width: float, rho: float) -> Planets:
             raise ConfigError(f"{sec.key_path('bore_diameter_m')} must be smaller than the planets' pitch diameter "
                               f"({pitch_d:g} m), got {bore!r}")
         m, ip, idm = _annulus(rho, pitch_d, bore, width)
-    bearing = _bearing(sec.section("bearing"))
+    bearing = _bearing(sec.section("bearing"), rolling_elements, bore)
     sec.finish()
     return Planets(count, teeth, angles, m, ip, idm, bearing, bore)
 
@@ -208,7 +218,7 @@ def _check_spacing(sec: Section, stage: PlanetaryStage) -> None:
                           "from planet 1")
 
 
-def parse_stage(sec: Section, shafts: dict, materials: dict) -> PlanetaryStage:
+def parse_stage(sec: Section, shafts: dict, materials: dict, rolling_elements=None) -> PlanetaryStage:
     name = sec.string("name")
     material_name = sec.string("material")
     if material_name not in materials:
@@ -244,7 +254,7 @@ def parse_stage(sec: Section, shafts: dict, materials: dict) -> PlanetaryStage:
     sun = _gear_member(sun_sec, "sun", name, shafts, zs * m_t, width, rho, zs)
     ring = _gear_member(ring_sec, "ring", name, shafts, zr * m_t, width, rho, zr)
     carrier = _carrier(sec.section("carrier"), name, shafts)
-    planets = _planets(planet_sec, (zp if isinstance(zp, int) else 0) * m_t, width, rho)
+    planets = _planets(planet_sec, (zp if isinstance(zp, int) else 0) * m_t, width, rho, rolling_elements)
     fixed = [m.role for m in (sun, ring, carrier) if m.fixed]
     if len(fixed) != 1:
         raise ConfigError(f"{sec.path}: exactly one of sun, ring and carrier must be fixed (fixed: true), got "
@@ -287,11 +297,14 @@ def _geometry_stiffness(sec: Section, stage: PlanetaryStage, material) -> Planet
     return dataclasses.replace(stage, sun_planet=sp, ring_planet=rp)
 
 
-def parse_stages(doc: Section, shafts: dict, materials: dict, taken: set) -> tuple[PlanetaryStage, ...]:
-    """All stages of the document; `taken`: names of gears, disks, bearings and shafts (a stage needs its own)."""
+def parse_stages(doc: Section, shafts: dict, materials: dict, taken: set,
+                 rolling_elements=None) -> tuple[PlanetaryStage, ...]:
+    """All stages of the document; `taken`: names of gears, disks, bearings and shafts (a stage needs its own);
+    rolling_elements(section, journal_diameter_m): the reader of a bearing's rolling-element group (the planet
+    bearings' optional geometry, for their defects)."""
     stages = []
     for item in doc.sections("planetary_stages", []):
-        stage = parse_stage(item, shafts, materials)
+        stage = parse_stage(item, shafts, materials, rolling_elements)
         if stage.name in taken or any(s.name == stage.name for s in stages):
             raise ConfigError(f"{item.key_path('name')} {quote(stage.name)} is already used")
         for sensor in stage.ring_sensors:
@@ -317,9 +330,9 @@ def resolve_member_points(stages: tuple[PlanetaryStage, ...], housing) -> tuple[
     for i, stage in enumerate(stages):
         for j, sensor in enumerate(stage.ring_sensors):
             where = f"planetary_stages[{i}].ring_sensors[{j}]"
-            if sensor.housing_point is not None and sensor.housing_point not in names:
+            if names and sensor.housing_point is not None and sensor.housing_point not in names:
                 raise ConfigError(f"{where}.housing_point {sensor.housing_point!r} is not a housing point (housing "
-                                  f"points: {', '.join(names) or 'none: the housing is rigid'})")
+                                  f"points: {', '.join(names)}); with a rigid housing the sensor sits on the ring")
             if sensor.name in names and sensor.name != sensor.housing_point:
                 raise ConfigError(f"{where}.name {sensor.name!r} is a housing point's name (a sensor location "
                                   "must name one place; it may be its own housing_point)")

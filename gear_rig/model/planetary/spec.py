@@ -58,6 +58,7 @@ class PlanetBearing:
     radial_damping_n_s_per_m: float = 0.0
     axial_damping_n_s_per_m: float = 0.0
     tilt_damping_n_m_s_per_rad: float = 0.0
+    rolling_elements: object | None = None   # gear_rig.model.bearings.kinematics.BearingGeometry (defects), or None
 
 
 @dataclass(frozen=True)
