@@ -95,3 +95,26 @@ def rig_config(**kw):
 
 def example_dict() -> dict:
     return copy.deepcopy(load_yaml(EXAMPLE_RIG.read_text(encoding="utf-8"), str(EXAMPLE_RIG)))
+
+
+def engine_rig_dict(sun_teeth: int = 30, planet_teeth: int = 30, helix_deg: float = 0.0, count: int = 3,
+                    window: str = "hann", width_deg: float = 180.0, local_mass_kg: float | None = None,
+                    rolling_elements: bool = False, grade: int | None = None) -> dict:
+    """`rig_dict` for the time domain: damped (3 % at 0.5 and 4 kHz, mesh dampers), a ring sensor `ring_s` at 90 deg
+    on the ring body (no housing: the stage keeps its cyclic symmetry) seeing the ring meshes through `window`;
+    optionally rolling-element geometry on the planet bearings and an accuracy grade (tooth errors)."""
+    d = rig_dict(count=count, sun_teeth=sun_teeth, planet_teeth=planet_teeth, helix_deg=helix_deg)
+    st = d["planetary_stages"][0]
+    st["ring_sensors"] = [{"name": "ring_s", "angle_deg": 90.0}]
+    st["transfer_path"] = {"window": window, "width_deg": width_deg}
+    if local_mass_kg is not None:
+        st["transfer_path"]["local_mass_kg"] = local_mass_kg
+    st["sun_planet_mesh"]["damping_n_s_per_m"] = 1e3
+    st["ring_planet_mesh"]["damping_n_s_per_m"] = 1e3
+    if grade is not None:
+        st["accuracy_grade"] = grade
+    if rolling_elements:
+        st["planets"]["bearing"]["rolling_elements"] = {"kind": "roller", "count": 11, "element_diameter_m": 0.005,
+                                                        "pitch_diameter_m": 0.022, "roller_length_m": 0.008}
+    d["damping"] = {"damping_ratio": 0.03, "frequencies_hz": [500.0, 4000.0]}
+    return d

@@ -56,7 +56,7 @@ class MeshContact:
         self.tables = self._build(None)
         self.meshes = np.array([t.mesh for t in self.tables], dtype=np.intp)
         self.n_meshes = len(self.tables)
-        self._arrays = stack_tables(self.tables) if self.tables else None
+        self._arrays = self._stack(self.tables) if self.tables else None
         nm = self.n_meshes           # the contact kernel's work arrays (it allocates nothing itself)
         self._work_obs = np.zeros(2 * nm)
         self._work_kl, self._work_el = np.zeros((nm, kernels.MAX_PAIRS)), np.zeros((nm, kernels.MAX_PAIRS))
@@ -93,7 +93,14 @@ class MeshContact:
         if [t.mesh for t in tables] != list(self.meshes):
             raise ValueError("a fault change must not change which meshes have a contact model")
         self.tables = tables
-        self._arrays = stack_tables(tables)
+        self._arrays = self._stack(tables)
+
+    def _stack(self, tables) -> dict:
+        """The kernel's arrays; a rig with planetary stages has its meshes solved as one coupled set (kernels.py)."""
+        arrays = stack_tables(tables)
+        if self.model.planetary:
+            arrays["mesh_i"][:, 2] = 1
+        return arrays
 
     def delta_views(self, u: np.ndarray, cols: np.ndarray, layout) -> tuple[np.ndarray, np.ndarray]:
         """delta and delta_dot [n, contact meshes] from the active input columns (zeros if not active)."""

@@ -13,7 +13,12 @@ Mesh contact (`contact_scan`), per mesh m at sample k (see gear_rig/engine/mesh/
   the linear model already applies k_m (p - delta) + c (pd - ddelta), so the feedback input is
   dF = F - k_m (p - delta) - c (pd - ddelta), solved implicitly with the hold's feedthrough Dfb: for a fixed active
   set dF is affine in (p, pd), hence in dF itself; the active set is iterated to a fixed point (Gauss-Seidel over
-  meshes), starting from the previous sample's.
+  meshes), starting from the previous sample's. A mesh is solved again only when its active set changes, so the
+  meshes' coupling through Dfb is taken from the sweep in which each last changed (one sweep when none changes):
+  enough for the parallel meshes, which share little. Meshes marked coupled (mesh_i[:, 2], a planetary rig's: six
+  meshes on one sun and one ring) are swept until neither an active set nor a dF moves (COUPLED_TOL_*), the coupled
+  solution; solved once per sweep, the planets' meshes took their neighbours' feedback one sample late, which made
+  identical planets answer 10-25 % apart in the order of their index.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from gear_rig.engine.base.jit import njit
 
 MAX_PAIRS = 12           # tooth pairs in contact at once per mesh (total contact ratio < 11)
 MAX_ITERATIONS = 40      # active-set iterations per sample before the last iterate is taken (counted in stats)
+COUPLED_TOL_N, COUPLED_TOL_REL = 1e-9, 1e-12   # coupled meshes: the sweeps stop when no dF moves more than this
 FRONT = (1 << MAX_PAIRS) - 1           # mask bits of drive-flank pairs
 CLAMPED = 1 << (2 * MAX_PAIRS)          # mask bit: the contact would pull, so it carries nothing
 
@@ -87,7 +93,7 @@ def contact_scan(lam_re, lam_im, W, P, cobs, dfb, gfb, theta, delta, ddelta, mes
 
     mesh_f[m] = (k_m N/m, c_m N s/m, backlash m (inf = no back flank), damper engagement rho (state: K_A / k_m of
     the last sample, so the damper engages one sample after the teeth touch), next rho) ; mesh_i[m] = (model,
-    contact_loss)
+    contact_loss, coupled: sweep to the coupled solution, module docstring)
     with model 0 = constant stiffness k_m (one virtual pair, no errors), 1 = tooth-pair tables. eps_q[m] =
     (epsilon_gamma, grid points per pitch Q, index of the last grid point). z, dF (last sample's solution, the
     first guess), active (bit masks) are updated in place. dFout[k, m] = dF, Fout[k, m] = tooth force (N).
@@ -121,6 +127,7 @@ def contact_scan(lam_re, lam_im, W, P, cobs, dfb, gfb, theta, delta, ddelta, mes
                 el[m, 0] = 0.0
                 npair[m] = 1
         converged = False
+        coupled = mesh_i[0, 2] != 0     # strongly coupled meshes (planetary stages): sweep to the coupled solution
         for it in range(MAX_ITERATIONS):
             stats[0] += 1
             changed = False
@@ -140,14 +147,18 @@ def contact_scan(lam_re, lam_im, W, P, cobs, dfb, gfb, theta, delta, ddelta, mes
                         mask |= 1 << ip
                     elif d < -back:
                         mask |= 1 << (ip + MAX_PAIRS)
-                if it > 0 and mask == active[m]:
+                if it > 0 and mask == active[m] and not coupled:
                     continue
-                changed = True
+                if not coupled or it == 0 or mask != active[m]:
+                    changed = True
                 active[m] = mask
                 p0 = p - dfb[2 * m, m] * dF[m]          # deflection and rate without this mesh's own feedback
                 pd0 = pd - dfb[2 * m + 1, m] * dF[m]
-                dF[m], ka = _solve_mesh(mask, npair[m], kl[m], el[m], km, mesh_f[m, 1], back, mesh_f[m, 3], p0,
-                                        pd0, dfb[2 * m, m], dfb[2 * m + 1, m])
+                new, ka = _solve_mesh(mask, npair[m], kl[m], el[m], km, mesh_f[m, 1], back, mesh_f[m, 3], p0,
+                                      pd0, dfb[2 * m, m], dfb[2 * m + 1, m])
+                if coupled and abs(new - dF[m]) > COUPLED_TOL_N + COUPLED_TOL_REL * abs(new):
+                    changed = True
+                dF[m] = new
             if not changed:
                 converged = True
                 break

@@ -94,7 +94,7 @@ def stack_tables(tables: list[MeshTables]) -> dict:
     nm = len(tables)
     gmax = max([t.grid_points for t in tables] + [2])
     mesh_f = np.zeros((nm, 5))
-    mesh_i = np.zeros((nm, 2), dtype=np.int64)
+    mesh_i = np.zeros((nm, 3), dtype=np.int64)      # (model, contact_loss, coupled: set by MeshContact)
     eps_q = np.zeros((nm, 3))
     hunt = np.ones(nm, dtype=np.int64)
     ofs = {name: np.zeros(nm, dtype=np.int64) for name in ("map", "v1", "v2", "k", "e1", "e2")}
@@ -103,7 +103,7 @@ def stack_tables(tables: list[MeshTables]) -> dict:
     counts = dict.fromkeys(ofs, 0)
     for m, t in enumerate(tables):
         mesh_f[m, :5] = (t.stiffness_n_per_m, t.damping_n_s_per_m, t.backlash_m, 1.0, 1.0)
-        mesh_i[m] = (t.model, int(t.contact_loss))
+        mesh_i[m, :2] = (t.model, int(t.contact_loss))
         for name in ofs:
             ofs[name][m] = counts[name]
         if t.model == 0:

@@ -12,7 +12,8 @@ signal (the housing point's or the ring body's acceleration):
 phi_n(t) = psi_n + carrier angle (planet n's position in the rig axes), F_rn the ring-planet mesh force of planet n
 (the contact law's, or the linear mesh's), F_rn,static its static part under the current load torque (the
 quasi-static deflection of the ring under a passing planet has a negligible acceleration), m_local the local mass of
-the path (default: the ring's mass, which is how a rigid ring on its support would answer the same force) and w a
+the path (default: the mass of the ring's arc under the window, m_ring W / 2 pi: an assumption, of the order of how
+the ring's wall near the mesh answers the force) and w a
 window of full width W in the angular distance d (wrapped to [-pi, pi)):
   hann         w = (1 + cos(2 pi d / W)) / 2 for |d| < W / 2, else 0 (McFadden & Smith's shape; W = 360 deg:
                maximal over the sensor, zero opposite it);
@@ -123,7 +124,7 @@ class RingTransferPath:
                 continue
             cfg = stage.config
             tp = cfg.transfer_path
-            mass = tp.local_mass_kg if tp.local_mass_kg is not None else cfg.ring.mass_kg
+            mass = tp.local_mass_kg if tp.local_mass_kg is not None else cfg.ring.mass_kg * tp.width_rad / (2 * math.pi)
             ring = ring_meshes[stage.name]
             carrier = cfg.carrier
             self.paths.append(_Path(

@@ -113,7 +113,8 @@ class RingSensor:
 class TransferPath:
     """How a ring sensor sees each ring-planet mesh (McFadden & Smith 1985; Inalpolat & Kahraman 2009): the mesh's
     dynamic force through the window w(angular distance of the planet from the sensor) of shape `window` and full
-    width width_rad, divided by local_mass_kg (None: the ring's mass), along the sensor's radial direction."""
+    width width_rad, divided by local_mass_kg (None: the mass of the ring's arc under the window), along the sensor's
+    radial direction."""
 
     window: str = "hann"
     width_rad: float = math.pi
