@@ -290,7 +290,7 @@ class BearingDefectSource:
             return out
         st = self._state
         if not self._started:
-            if self.defect.kind == "outer":
+            if self.model.kind == "outer":     # (the stationary race's defect: a planet bearing's pin has it too)
                 self.defect_direction_rad = self.load_direction_rad + self.model.angle_rad
             rem, cage = initial_state(self.model, float(angle[0]), float(speed[0]), self.load_direction_rad,
                                       self.defect_direction_rad)
