@@ -6,7 +6,10 @@ The engine's faults (gear_rig.engine.faults) are physical sizes: a root crack's 
 thickness at the root, a chip's or spall's length along the profile in mm (on a contact mesh: geometry of the
 tooth, acting while it is in contact), added unbalance on a disk or gear in g mm, a bearing's stiffness loss
 (distributed wear) as a fraction in [0, 1), and a bearing's localized defect (outer, inner, ball, cage) by its
-width in mm.
+width in mm. A rig with planetary stages adds its stage gears to the tooth faults' targets (`<stage>.sun`,
+`<stage>.ring`, `<stage>.planet<n>`: a planet tooth's damage on both its flanks), its planet bearings to the
+bearing defects' (`<stage>.planet<n>`, when the planets' bearing has rolling-element geometry), and a planet's
+position error on the carrier (target `<stage>.planet<n>`, tangential, in um; docs/planetary.md).
 """
 
 from __future__ import annotations
@@ -19,7 +22,8 @@ HEALTHY = "healthy"
 
 @dataclass(frozen=True)
 class FaultKind:
-    """target: what the fault sits on ("gear", "body" = disk or gear, "bearing"); unit: of the size;
+    """target: what the fault sits on ("gear", "body" = disk or gear, "bearing", "planet" = a stage's planet); unit: of
+    the size;
     size range [size_min, size_max] (size_max excluded when max_open); to_faults(target, size, tooth) -> the
     `Faults.from_dict` mapping; uses_tooth: whether a `tooth` number applies."""
 
@@ -69,6 +73,12 @@ FAULT_KINDS: dict[str, FaultKind] = {k.name: k for k in (
     FaultKind("bearing_stiffness_loss", "bearing", "1", 0.0, 1.0,
               lambda bearing, size, tooth: {"bearing_stiffness_loss": [{"bearing": bearing, "fraction": float(size)}]},
               max_open=True, description="all stiffness terms of a bearing scaled by (1 - size)"),
+    FaultKind("planet_position_error", "planet", "um", -1000.0, 1000.0,
+              lambda planet, size, tooth: {"planet_position_errors": [{"stage": planet.rsplit(".", 1)[0],
+                                                                       "planet": int(planet.rsplit("planet", 1)[1]),
+                                                                       "tangential_um": float(size)}]},
+              description="a planet's pin off its place on the carrier, tangentially (um, positive counter-clockwise): "
+                          "unequal load sharing (engine planet_position_errors, tangential_um)"),
     *(FaultKind(f"bearing_{kind}", "bearing", "mm", 1e-3, 10.0, _bearing_defect(kind),
                 description=f"localized {what} of a rolling-element bearing, its width in mm along the rolling "
                             f"direction (engine bearing_defects kind {kind}; at most half the element diameter, "
@@ -80,12 +90,18 @@ FAULT_KINDS: dict[str, FaultKind] = {k.name: k for k in (
 
 def target_names(config, target: str) -> list[str]:
     """The names a fault of this target kind may name in a rig (gear_rig.model RigConfig)."""
+    stages = getattr(config, "planetary_stages", ())
+    planets = [f"{s.name}.planet{n + 1}" for s in stages for n in range(s.planets.count)]
     if target == "gear":
-        return [g.name for g in config.gears]
+        return [g.name for g in config.gears] + [f"{s.name}.{m}" for s in stages for m in ("sun", "ring")] + planets
     if target == "body":
         return [b.name for b in config.rigid_bodies]
     if target == "bearing":
-        return [b.name for b in config.bearings]
+        return [b.name for b in config.bearings] + [f"{s.name}.planet{n + 1}" for s in stages
+                                                    if s.planets.bearing.rolling_elements is not None
+                                                    for n in range(s.planets.count)]
+    if target == "planet":
+        return planets
     raise ValueError(f"unknown fault target kind {target!r}")
 
 
@@ -94,5 +110,10 @@ def target_shaft(config, kind: str, target: str) -> str | None:
     if kind == HEALTHY or kind not in FAULT_KINDS:
         return None
     what = FAULT_KINDS[kind].target
+    for stage in getattr(config, "planetary_stages", ()):   # a stage gear or planet: the shaft its member turns on
+        if target.startswith(stage.name + "."):
+            role = target[len(stage.name) + 1:]
+            member = stage.sun if role == "sun" else stage.ring if role == "ring" else stage.carrier
+            return member.shaft
     items = config.gears if what == "gear" else config.rigid_bodies if what == "body" else config.bearings
     return next((x.shaft for x in items if x.name == target), None)
