@@ -9,6 +9,8 @@ same run:
 - the same engine with the seed's linear meshes (mesh_physics='linear': the engine before the mesh physics, in its
   new kernels),
 - scipy.signal.lsim on the full unreduced model over a short span (what a naive time integration costs),
+- config/planetary_rig.yaml (issue 23: a planetary stage with 3 planets, 7 contact meshes, the ring sensor) at its
+  rated point, beside the default rig at each rate,
 - the engine without numba (GEAR_RIG_NO_NUMBA=1, a subprocess, 20 kHz only),
 plus the cold-start time to the first block (new process) with a warm and with a cold numba cache.
 Best of `--repeat` runs (the machine may be shared), with the per-stage cost (ms per simulated second) of the best
@@ -57,12 +59,12 @@ def _instrument(eng: Engine, acc: dict) -> None:
 
 
 def bench_engine(model, fs: float, sim_s: float, repeat: int, ramp: bool, physics: str = "rig", sensors=None,
-                 faults=None):
+                 faults=None, speed_rpm: float = 3000.0, torque_n_m: float = 100.0):
     """(RTF, stage ms per simulated s, engine) of the best of `repeat` runs."""
     best = None
     for _ in range(repeat):
-        speed0 = 0.0 if ramp else 3000 * RPM
-        eng = Engine(model, EngineSettings(sample_rate_hz=fs, initial_speed_rad_s=speed0, initial_torque_n_m=100.0,
+        speed0 = 0.0 if ramp else speed_rpm * RPM
+        eng = Engine(model, EngineSettings(sample_rate_hz=fs, initial_speed_rad_s=speed0, initial_torque_n_m=torque_n_m,
                                            mesh_physics=physics, sensors=sensors(model, fs) if sensors else None))
         if faults:
             eng.set_faults(faults)
@@ -166,6 +168,7 @@ def main() -> None:
     model = assemble(cfg)
     grounded = assemble(rigid_housing(cfg))
     motor = assemble(load_config(Path(__file__).resolve().parent.parent / "config" / "motor_rig.yaml"))
+    planetary = assemble(load_config(Path(__file__).resolve().parent.parent / "config" / "planetary_rig.yaml"))
     base = bench_lsim(model, 3000 * RPM, args.repeat)
     print(f"baseline: scipy.signal.lsim, full model ({2 * model.n_dof} states), 50 kHz: RTF {base:8.3f}")
     print(f"{'fs kHz':>7} {'case':>20} {'modes':>5} {'states':>6} {'chans':>5} {'RTF':>7} {'x lsim':>7} "
@@ -185,6 +188,13 @@ def main() -> None:
             extra = f"  ({eng._cache.built} speed-grid systems)" if ramp else ""
             print(f"{fs / 1e3:7.0f} {label:>20} {eng.n_modes:5d} {eng._sys.n_states:6d} {len(eng.channels):5d} "
                   f"{rtf:7.1f} {rtf / base:7.0f} {grounded_rtf / rtf:8.2f}   {st}{extra}")
+        # issue 23: config/planetary_rig.yaml, 3 planets (7 contact meshes, the ring sensor's transfer path) at its
+        # rated point, 1500 rpm and 4 kN m at the output
+        rtf, stages, eng = bench_engine(planetary, fs, args.seconds, args.repeat, False, speed_rpm=1500.0,
+                                        torque_n_m=4000.0)
+        st = "  ".join(f"{k} {v:5.1f}" for k, v in stages.items())
+        print(f"{fs / 1e3:7.0f} {'planetary, 3 planets':>20} {eng.n_modes:5d} {eng._sys.n_states:6d} "
+              f"{len(eng.channels):5d} {rtf:7.1f} {rtf / base:7.0f} {grounded_rtf / rtf:8.2f}   {st}")
     slow = _python(NO_NUMBA, {"GEAR_RIG_NO_NUMBA": "1"})
     print(f"without numba (plain Python kernels), 20 kHz steady contact: RTF {slow:.3f}")
     warm, cold = cold_starts(args.repeat)

@@ -156,6 +156,7 @@ def test_every_stage_key_is_in_the_rig_format_reference():
             "housing_point", "rim_outer_diameter_m", "addendum_coefficient", "count", "angles_deg",
             "first_angle_deg", "bore_diameter_m", "radial_n_per_m", "axial_n_per_m", "tilt_n_m_per_rad",
             "radial_damping_n_s_per_m", "axial_damping_n_s_per_m", "tilt_damping_n_m_s_per_rad",
-            "sun_planet_mesh", "ring_planet_mesh", *SUPPORT_KEYS}
+            "sun_planet_mesh", "ring_planet_mesh", "mesh_model", "tooth_stiffness", "backlash_m", "ring_sensors",
+            "transfer_path", "window", "width_deg", "local_mass_kg", "rolling_elements", *SUPPORT_KEYS}
     missing = sorted(k for k in keys if f"`{k}`" not in text)
     assert not missing, missing

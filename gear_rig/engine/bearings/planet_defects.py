@@ -12,16 +12,17 @@ revolution relative to the carrier
   a defect on the planet's bore (turning, `kind: outer`) meets Z (1 - gamma) / 2, carried round through the load zone,
   a defect on an element (`ball`)                         2 BSF = (D / d)(1 - gamma^2) (as in a fixed-outer bearing),
   a worn cage pocket (`cage`)                             (1 + gamma) / 2,
-the textbook relations with the inner and outer race exchanged (e.g. Feng & Zuo 2012, sec. 6 for planet bearings;
-Harris 2001 for a rotating outer race). The defect kernel is written for a stationary race and a turning one; it is
-given the stationary race's defect as its 'outer' kind and the turning race's as its 'inner' kind, with the cage rate
-(1 + gamma) / 2 and each race's own curvature for the defect's depth (the pin's 1 / R = 2 / d + 2 / D_i for a pin
-defect, the bore's 2 / d - 2 / D_o for a bore defect). Angles are in the carrier frame (the planet's DOFs' axes).
+the textbook kinematics of a bearing whose outer race turns (e.g. Harris & Kotzalas, Rolling Bearing Analysis), the
+fixed-outer-race relations with the races exchanged. The defect kernel is written for a stationary race and a
+turning one; it is given the stationary race's defect as its 'outer' kind and the turning race's as its 'inner'
+kind, with the cage rate (1 + gamma) / 2 and each race's own curvature for the defect's depth (the pin's 1 / R = 2 /
+d + 2 / D_i for a pin defect, the bore's 2 / d - 2 / D_o for a bore defect). Angles are in the carrier frame (the
+planet's DOFs' axes).
 The load zone's centre is the direction in which the pin presses on the elements: opposite to the planet's static
 force on its pin (the planet's race moves away from the pin on the side it is pushed to), the load from the stage's
-static load path (`gear_rig.model.planetary.loads`); the centrifugal preload m w_c^2 r_c (tens of N on the
-example against kN of mesh load) and the planet's weight, which turns with the carrier, are not in it. An impact
-pushes the pin with +dQ e(beta) and the planet with -dQ e(beta).
+static load path (`gear_rig.model.planetary.loads`); the centrifugal preload m w_c^2 r_c (300 N on the example at
+1500 rpm, against 4.4 kN from the meshes at 4 kN m) and the planet's weight, which turns with the carrier, are not
+in it. An impact pushes the pin with +dQ e(beta) and the planet with -dQ e(beta).
 """
 
 from __future__ import annotations

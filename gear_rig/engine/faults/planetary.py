@@ -9,7 +9,7 @@ repeats at f_m / Z_p, on both at 2 f_m / Z_p). The sun's and the ring's faults h
 Planet position error (`planet_position_errors`): planet n's pin is off its nominal place on the carrier by
 `tangential_um` (along the carrier's rotation sense, counter-clockwise positive) and `radial_um` (outwards), a
 manufacturing error of the carrier's pin holes; it changes the load sharing between the planets (the most common
-cause of unequal load sharing, Bodas & Kahraman 2004, JSME Int. J. C 47, 927-936; Singh 2005). In the engine it
+cause of unequal load sharing: Bodas & Kahraman 2004, JSME Int. J. C 47, 908-915). In the engine it
 shifts the planet's two meshes by the error's projection on their lines of action (a constant separation).
 """
 

@@ -34,7 +34,7 @@ r_bore clamped to the fit, 1.4 for a gear cut on its shaft). For the internal to
 root arc S_f = 2 r_f theta_f, the distance u_f = r_f - r_b / cos(alpha_m) from where the load line crosses the
 centre line out to the root circle, and h_f at the fit's low end (a thick rim): Sainsot et al. fitted external gears
 only, so this is an approximation; the ring rim's bending between its supports (Chen & Shao 2013, Mech. Mach. Theory
-69, 1-18) is not modelled. The internal pair's mean stiffness is compared with ISO 6336-1 in the tests.
+69, 1-12) is not modelled. The internal pair's mean stiffness is compared with ISO 6336-1 in the tests.
 """
 
 from __future__ import annotations
