@@ -437,7 +437,7 @@ class BearingDefectSet:
                                            record_events=record_events)
             geometry = planet_bearing(model, d.bearing)[0].config.planets.bearing.rolling_elements
             return BearingDefectSource(d, geometry, sample_rate_hz, seed, record_events=record_events,
-                                       model=planet_defect_model(d, geometry))
+                                       model=DefectModel(**planet_defect_model(d, geometry)))
         self.sources = [(self.bearings.index(d.bearing), kept.get(d) or source(d)) for d in defects]
 
     def set_loads(self, loads: dict) -> None:

@@ -30,7 +30,6 @@ from __future__ import annotations
 import math
 import re
 
-from gear_rig.engine.bearings.defects import TWO_PI, DefectModel, defect_depths_m
 from gear_rig.engine.faults.bearing import BearingDefect
 from gear_rig.model.bearings.hertz import element_stiffness_constant, load_deflection_exponent
 
@@ -58,11 +57,24 @@ def rates_per_planet_rev(kind: str, geometry) -> float:
             "ball": geometry.pitch_diameter_m / geometry.element_diameter_m * (1.0 - g * g), "cage": cage}[kind]
 
 
-def planet_defect_model(defect: BearingDefect, geometry) -> DefectModel:
-    """The defect kernel's numbers for a planet-bearing defect (module docstring)."""
+TWO_PI = 2.0 * math.pi
+
+
+def _depths_m(size_m: float, geometry) -> tuple[float, float]:
+    """The sagitta w^2 / (8 R) on the outer race (1/R = 2/d - 2/D_o) and the inner race (2/d + 2/D_i), as
+    `defects.defect_depths_m`."""
+    d, ca = geometry.element_diameter_m, math.cos(geometry.contact_angle_rad)
+    w2 = size_m * size_m / 8.0
+    return (w2 * (2.0 / d - 2.0 / (geometry.pitch_diameter_m + d * ca)),
+            w2 * (2.0 / d + 2.0 / (geometry.pitch_diameter_m - d * ca)))
+
+
+def planet_defect_model(defect: BearingDefect, geometry) -> dict:
+    """The defect kernel's numbers for a planet-bearing defect (module docstring): the fields of
+    `defects.DefectModel`."""
     size = defect.size_mm * 1e-3
-    h_outer_race, h_inner_race = defect_depths_m(size, geometry)    # the bore's and the pin's curvature
-    return DefectModel(kind=KERNEL_KIND[defect.kind], size_m=size,
+    h_outer_race, h_inner_race = _depths_m(size, geometry)    # the bore's and the pin's curvature
+    return dict(kind=KERNEL_KIND[defect.kind], size_m=size,
                        rate_per_rad=rates_per_planet_rev(defect.kind, geometry) / TWO_PI,
                        ftf=0.5 * (1.0 + geometry.gamma), angle_rad=math.radians(defect.angle_deg),
                        depth_outer_m=h_inner_race, depth_inner_m=h_outer_race,
