@@ -25,7 +25,7 @@ from gear_rig.engine.core.columns import drive_columns, kinematic_columns
 from gear_rig.engine.core.inputs import InputBuilder
 from gear_rig.engine.core.outputs import build_outputs
 from gear_rig.engine.core.pipeline import output_pool
-from gear_rig.engine.core.products import make_plan, product_parts, run_products
+from gear_rig.engine.core.products import ProductPlan, make_plan, product_parts, run_products
 from gear_rig.engine.core.reduction import relayout_inputs, rigid_inertia_kg_m2
 from gear_rig.engine.core.scan import numpy_scan
 from gear_rig.engine.core.schedule import SystemCache, auto_spacing_rad_s
@@ -34,6 +34,7 @@ from gear_rig.engine.core.start_state import harmonic_index, steady_start
 from gear_rig.engine.core.unit import UnitDay
 from gear_rig.engine.drive.ideal import Drive
 from gear_rig.engine.faults import Faults
+from gear_rig.engine.faults.bearing import defect_bearing_names
 from gear_rig.engine.mesh.contact import MeshContact
 from gear_rig.engine.mesh.friction import MeshFriction
 from gear_rig.engine.sensors.chain import SensorChain
@@ -97,6 +98,10 @@ class Engine:
         self.selection = sel = select(layout, st.channels, len(self.shaft_names), self.controlled)
         self.channels = sel.channels
         self._plan = make_plan(sel, layout.n_ideal, layout.n_sensor_rows, [e[0] for e in sel.encoders])
+        # every published row in layout order, for a transfer path (planetary ring sensors: `_transfer_rows`)
+        self._full_plan = ProductPlan(np.arange(layout.n_published, dtype=np.intp), np.arange(layout.n_ideal),
+                                      np.zeros(0, dtype=np.intp), layout.n_ideal)
+        self._mesh_force_rows = layout.mesh_force_rows
         self.chain = SensorChain(self.sensor_channel_specs, st.sample_rate_hz, seed, keep=sel.sensor_rows)
         self._faults = Faults()
         self._coupling, self._couplings = self.unit.coupling_for(self.base_model, self._faults, self.shaft_names)
@@ -169,11 +174,26 @@ class Engine:
             self._cache.close()
         self._cache = SystemCache(self.reduced, self.dt, spacing, st.max_cached_systems, origin)
         self._products = {}
-        self._fb_cols = lay.columns(["mesh_force"])[self.contact.meshes]
+        self._fb_cols = self.contact.feedback_columns(lay)
         self._bearing_cols = lay.columns(["bearing"])
         self._friction_cols = lay.columns(["friction"])
         obs0 = self.n_published
         self._obs_rows = np.arange(obs0, obs0 + 2 * self.contact.n_meshes)
+        self.transfer = self._transfer_path(model)
+
+    def _transfer_path(self, model):
+        """The ring sensors' rotating transfer path (gear_rig/engine/sensors/transfer_path.py), None without one."""
+        if not any(stage.config.ring_sensors for stage in model.planetary):
+            return None
+        from gear_rig.engine.sensors.transfer_path import RingTransferPath
+        from gear_rig.model.planetary.loads import elastic_static, stage_mesh_forces
+        q = elastic_static(model, self.reduced.B[:, self.reduced.layout.slices["torque"].start])
+        n_par = len(model.train.meshes)
+        static = np.concatenate([np.zeros(n_par), stage_mesh_forces(model, q)[:, 0]])
+        first_mesh_row = 3 * len(model.config.gears)
+        path = RingTransferPath(model, self.sensor_channel_specs, self.n_ideal, lambda k: first_mesh_row + k, static,
+                                self.shaft_names)
+        return path if path else None
 
     def _system(self, speed: float):
         return self._cache.get(speed)
@@ -190,6 +210,7 @@ class Engine:
         obs = self._obs_rows
         parts = {
             **product_parts(self._plan, sys.CZ, sys.D, cols),
+            **({"full": product_parts(self._full_plan, sys.CZ, sys.D, cols)} if self.transfer is not None else {}),
             "G": np.ascontiguousarray(sys.Gs[active_cols]),
             "Dobs": np.ascontiguousarray(sys.D[obs][:, active_cols].T),      # [active, obs]
             "cobs": np.ascontiguousarray(sys.CZ[obs]),
@@ -268,10 +289,10 @@ class Engine:
         faults = faults if isinstance(faults, Faults) else Faults.from_dict(faults)
         if not resolved:
             faults = faults.resolved(self.base_model)
-        corrected = tuple(b.name for b in self.base_model.config.bearings
-                          if any(d.bearing == b.name for d in faults.bearing_defects))
-        defect_bearings = tuple(b.name for b in self.base_model.config.bearings
-                                if b.name in self._emitting or b.name in corrected)
+        corrected = defect_bearing_names(self.base_model, faults.bearing_defects)     # (planet bearings last)
+        rig_bearings = tuple(b.name for b in self.base_model.config.bearings)
+        defect_bearings = tuple(b for b in rig_bearings if b in self._emitting or b in corrected) + tuple(
+            b for b in corrected if b not in rig_bearings)
         coupling, couplings = self.unit.coupling_for(self.base_model, faults, self.shaft_names)
         if (faults.bearing_stiffness_loss != self._faults.bearing_stiffness_loss
                 or defect_bearings != self._defect_bearings or corrected != self._corrected_bearings
@@ -429,6 +450,20 @@ class Engine:
                     for f in pending:
                         f.result()
 
+    def _transfer_rows(self, X, F, parts, Y, pos: int, end: int, slot: int) -> None:
+        """The ring sensors' transfer path works on the layout's rows (it reads the stage meshes' forces and the ring
+        sensors' rows, and turns them with the carrier): every published row's product into a full-width buffer, the
+        path applied there, and the kept ideal and sensor columns of Y taken from it."""
+        sel, plan = self.selection, self._plan
+        Yf = self._buffer(f"YF{slot}", (end - pos, self._full_plan.width))
+        run_products(X, parts["full"], Yf)
+        if F is not None:
+            Yf[:, self._mesh_force_rows] = F
+        self.transfer.apply(Yf, self._block_phi[pos:end], self._block_load[pos:end])
+        Y[:, plan.ideal_y] = Yf[:, sel.ideal_rows]
+        if len(sel.sensor_rows):
+            Y[:, plan.sensor_y0:plan.sensor_y0 + len(sel.sensor_rows)] = Yf[:, self.n_ideal + sel.sensor_rows]
+
     def _light_outputs(self) -> bool:
         """Whether a chunk's outputs leave the output thread room for the next chunks' input products (at most eight
         product rows and eight sensor channels)."""
@@ -457,6 +492,8 @@ class Engine:
         n, plan, sel = end - pos, self._plan, self.selection
         Y = self._buffer(f"Y{slot}", (n, plan.width))
         run_products(X, parts, Y)
+        if self.transfer is not None:       # planetary ring sensors: the planets' passing (sensors/transfer_path.py)
+            self._transfer_rows(X, F, parts, Y, pos, end, slot)
         if self._runout_y is not None:      # the probe tracks' runout, in the gap the probes measure
             Y[:, self._runout_y] += self._runout[pos:end][:, self._runout_kept]
         out = data[pos:end]
@@ -562,6 +599,8 @@ class Engine:
         self._twist = self._buffer("twist", (n, len(self._plan.twist_y))) if len(self._plan.twist_y) else None
         if self._runout_y is not None:
             self._runout = self.runout.values(phi, self._buffer("runout", (n, len(self.runout.rows))))
+        if self.transfer is not None:
+            self._block_phi, self._block_load = phi, torque * direction
         self._dynamics(u, cols, speed, theta, data)
         drive_columns(self.selection, data, self.drive, self.encoders, self._twist, phi, speed)
         kinematic_columns(self.selection, data, k, self.dt, speed, self.drive.ratios, phi, self.tacho_shaft,

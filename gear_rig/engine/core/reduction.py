@@ -14,6 +14,8 @@ Inputs u (columns of `ReducedModel.B`, physical loads f = B u on the DOFs), name
   mesh_force  dF_k per mesh (N): the tooth force minus what the linear mesh spring and damper already apply
               (the contact feedback of gear_rig.engine.mesh.kernels.contact_scan); the load on the structure is
               -a_k dF_k
+  stage_mesh_force  dF_j of each planetary stage mesh (N), the same feedback through the stage mesh's vector
+              (gear_rig/engine/mesh/stage_tables.py); an empty group for a rig without stages
   coupling    T, T cos 2 phi, T sin 2 phi per misaligned coupling (N m; T the torque it passes, phi its shaft's angle):
               its loads A0 + C cos 2 phi + S sin 2 phi per N m on the x, y, theta_x, theta_y of its shaft node
               (gear_rig.model.coupling_misalignment.load_patterns; only in a rig whose coupling is misaligned)
@@ -52,13 +54,15 @@ from gear_rig.model.assembly import Model, rigid_body_threshold_rad2_s2
 from gear_rig.model.excitation import load_shaft, mesh_input_matrices
 
 _CORRECTION_REL_TOL = 1e-8
-INPUT_GROUPS = ("unbalance", "delta", "ddelta", "torque", "accel", "bearing", "mesh_force", "coupling", "friction")
+INPUT_GROUPS = ("unbalance", "delta", "ddelta", "torque", "accel", "bearing", "mesh_force", "stage_mesh_force",
+                "coupling", "friction")
 
 
 @dataclass(frozen=True)
 class OutputRow:
     """One physical output: kind 'disp' (m) / 'vel' (m/s) / 'acc' (m/s^2) of a DOF row vector, or 'mesh' force (N)
-    of mesh k (the tooth force, including the contact correction dF_k)."""
+    of mesh k (the tooth force, including the contact correction dF_k); k >= the parallel meshes' count: the stage
+    mesh k - n_parallel (gear_rig/engine/mesh/stage_tables.py)."""
 
     kind: str
     row: np.ndarray | None = None
@@ -69,10 +73,10 @@ class InputLayout:
     """Column slices of the named input groups (INPUT_GROUPS) of a model with nb rigid bodies and nm meshes."""
 
     def __init__(self, n_bodies: int, n_meshes: int, n_defect_bearings: int = 0, n_couplings: int = 0,
-                 n_friction_meshes: int = 0):
+                 n_friction_meshes: int = 0, n_stage_meshes: int = 0):
         sizes = {"unbalance": 2 * n_bodies, "delta": n_meshes, "ddelta": n_meshes, "torque": 1, "accel": 1,
-                 "bearing": 2 * n_defect_bearings, "mesh_force": n_meshes, "coupling": 3 * n_couplings,
-                 "friction": 2 * n_friction_meshes}
+                 "bearing": 2 * n_defect_bearings, "mesh_force": n_meshes, "stage_mesh_force": n_stage_meshes,
+                 "coupling": 3 * n_couplings, "friction": 2 * n_friction_meshes}
         self.slices, start = {}, 0
         for name in INPUT_GROUPS:
             self.slices[name] = slice(start, start + sizes[name])
@@ -97,6 +101,19 @@ def _correction_vectors(model: Model, S: np.ndarray) -> tuple[np.ndarray, np.nda
     T = S @ (U[:, ok] / np.sqrt(ev[ok]))
     w2, theta = np.linalg.eigh(T.T @ model.K @ T)
     return T @ theta, w2
+
+
+def _planet_bearing_rows(model: Model, name: str) -> np.ndarray | None:
+    """L [2, n_dof]: x, y of planet `<stage>.planet<n>` relative to its pin (carrier frame), None for another name."""
+    for stage in model.planetary:
+        for n, dofs in enumerate(stage.planet_dofs):
+            if name == f"{stage.name}.planet{n + 1}":
+                from gear_rig.model.planetary.elements import planet_bearing_relative
+                L = np.zeros((2, model.n_dof))
+                local = planet_bearing_relative(stage.config.planets.angles_rad[n], stage.config.carrier_radius_m)
+                np.add.at(L, (slice(None), np.concatenate([dofs, stage.member_dofs["carrier"]])), local[:2])
+                return L
+    return None
 
 
 def _drive_dof(model: Model, name: str) -> int | None:
@@ -164,8 +181,9 @@ class ReducedModel:
         self.defect_bearings = tuple(defect_bearings)
         self.couplings = tuple(couplings)
         self.friction_meshes = tuple(friction_meshes)
+        stage_vectors = [m.vector for stage in model.planetary for m in stage.meshes]
         self.layout = lay = InputLayout(nb, nm, len(self.defect_bearings), len(self.couplings),
-                                        len(self.friction_meshes))
+                                        len(self.friction_meshes), len(stage_vectors))
         B = np.zeros((n, lay.n_inputs))
         ub = lay.slices["unbalance"].start
         for i, b in enumerate(bodies):
@@ -174,8 +192,14 @@ class ReducedModel:
         Bk, Bc = mesh_input_matrices(model)
         B[:, lay.slices["delta"]], B[:, lay.slices["ddelta"]] = Bk, Bc
         B[:, lay.slices["mesh_force"]] = -np.asarray(model.mesh_vectors).T
+        if stage_vectors:
+            B[:, lay.slices["stage_mesh_force"]] = -np.array(stage_vectors).T
         bc = lay.slices["bearing"].start
         for i, name in enumerate(self.defect_bearings):
+            planet = _planet_bearing_rows(model, name)
+            if planet is not None:      # a planet bearing: +f on the pin, -f on the planet (bearings/planet_defects.py)
+                B[:, bc + 2 * i:bc + 2 * i + 2] = -planet.T
+                continue
             S, H = model.bearing_point_matrix(name)
             B[:, bc + 2 * i:bc + 2 * i + 2] = (S[:2] - H[:2]).T
         cc = lay.slices["coupling"].start
@@ -217,6 +241,8 @@ class ReducedModel:
         self.modal_B = self.basis.T @ B
         self.modal_C = self.basis.T @ model.C @ self.basis
         self.modal_G = self.basis.T @ model.G @ self.basis
+        # planetary stages: the centripetal stiffness per unit input speed squared, scheduled with G (state_space)
+        self.modal_Kc = None if model.centripetal_K is None else self.basis.T @ model.centripetal_K @ self.basis
         self.outputs = outputs
         self._build_output_parts(outputs)
 
@@ -234,6 +260,12 @@ class ReducedModel:
                 self.c_deta[i] = o.row @ self.basis
             elif o.kind == "acc":
                 self.acc_shape[i] = o.row @ self.basis
+            elif o.kind == "mesh" and o.mesh >= len(model.train.meshes):     # a planetary stage's mesh
+                sm = [m for stage in model.planetary for m in stage.meshes][o.mesh - len(model.train.meshes)]
+                self.c_eta[i] = sm.stiffness_n_per_m * (sm.vector @ self.basis)
+                self.c_deta[i] = sm.damping_n_s_per_m * (sm.vector @ self.basis)
+                self.Du_static[i, self.layout.slices["stage_mesh_force"].start + o.mesh - len(model.train.meshes)] \
+                    += 1.0
             elif o.kind == "mesh":
                 mesh = model.train.meshes[o.mesh]
                 a = model.mesh_vectors[o.mesh]
@@ -252,6 +284,8 @@ class ReducedModel:
         A = np.zeros((2 * m, 2 * m))
         A[:m, m:] = np.eye(m)
         A[m:, :m] = -np.diag(self.basis_omega2)
+        if self.modal_Kc is not None:
+            A[m:, :m] -= input_speed_rad_s ** 2 * self.modal_Kc
         A[m:, m:] = -D
         Bx = np.vstack([np.zeros_like(self.modal_B), self.modal_B])
         Cx = np.hstack([self.c_eta, self.c_deta]) + self.acc_shape @ A[m:]
