@@ -4,7 +4,9 @@ and with the example dataset's 5 channels (config/datasets/example.yaml), a 2 s 
 its speed-grid systems are built during the run; and "warm", after a first run-up in the same process, as a fleet
 worker runs it), config/motor_rig.yaml (speed loop, ripple, two encoders) and config/cm_rig.yaml (the runs' built-in
 rig since issue 21: motor drive, hunting teeth, a unit's variability; its RTF against the paper rig's is printed),
-plus the cold start to the first block.
+config/planetary_rig.yaml (issue 23: 3 planets, 7 coupled contact meshes, the ring sensor's transfer path) at its
+rated point, 1500 rpm and 4 kN m (no baseline: the engine before issue 22 had no stage meshes), plus the cold start
+to the first block.
 
 Every case runs in its own process (a new process per repetition, best of --repeat), alternating between this tree
 and the baseline, a `git archive` of --baseline (default 209ac03, the commit before issue 22; "" = none) into a
@@ -79,8 +81,9 @@ def instrument(eng):
     wrap(eng, "step", "step")
 
 def run():
-    speed0 = 0.0 if cfg["ramp"] else 3000 * RPM
-    eng = Engine(model, EngineSettings(sample_rate_hz=fs, initial_speed_rad_s=speed0, initial_torque_n_m=100.0, **kw))
+    speed0 = 0.0 if cfg["ramp"] else cfg.get("rpm", 3000.0) * RPM
+    eng = Engine(model, EngineSettings(sample_rate_hz=fs, initial_speed_rad_s=speed0,
+                                       initial_torque_n_m=cfg.get("torque", 100.0), **kw))
     block = int(fs * 0.1)
     eng.step(block)
     if cfg["stages"]:
@@ -158,6 +161,7 @@ def main() -> None:
     default = str(REPO / "config" / "three_shaft_rig.yaml")
     motor = str(REPO / "config" / "motor_rig.yaml")
     cm = str(REPO / "config" / "cm_rig.yaml")
+    planetary = str(REPO / "config" / "planetary_rig.yaml")
     load0 = os.getloadavg()
     print(f"{os.cpu_count()} cores, load average {load0[0]:.1f} {load0[1]:.1f} {load0[2]:.1f}; best of {args.repeat}, "
           f"{args.seconds:g} simulated s per run; baseline: {args.baseline or 'none'}")
@@ -175,19 +179,23 @@ def main() -> None:
                      ("0-6000 rpm, new process", default, True, None, False),
                      ("0-6000 rpm, warm", default, True, None, True),
                      ("motor rig, all channels", motor, False, None, False),
-                     ("CM gearbox, all channels", cm, False, None, False)]
+                     ("CM gearbox, all channels", cm, False, None, False),
+                     ("planetary, 3 planets", planetary, False, None, False)]
             steady = {}
             for label, rig, ramp, channels, warm in cases:
                 cfg = {"rig": rig, "fs": fs, "seconds": args.seconds, "ramp": ramp, "channels": channels,
                        "cold_start": False, "warm": warm, "stages": False}
+                if rig == planetary:
+                    cfg.update(rpm=1500.0, torque=4000.0)
                 new = best(REPO, cfg, args.repeat)
-                old = best(base, cfg, args.repeat) if base is not None and not warm else None
+                old = (best(base, cfg, args.repeat) if base is not None and not warm and rig != planetary
+                       else None)
                 if not ramp and channels is None:
                     steady.setdefault(rig, new)
                 cols = (f"{old['rtf']:9.1f} {old['cpu_ms']:9.1f} {new['rtf'] / old['rtf']:6.2f} "
                         f"{old['cpu_ms'] / new['cpu_ms']:6.2f}") if old else f"{'':9} {'':9} {'':6} {'':6}"
                 extra = ""
-                if rig == cm:
+                if rig in (cm, planetary):
                     extra = f"  {new['rtf'] / steady[default]['rtf']:.2f} x the paper rig's RTF"
                 if ramp:
                     ref = steady[default]

@@ -461,6 +461,8 @@ def _rolling_elements(sec: Section, journal_diameter_m: float) -> BearingGeometr
             if kind == "roller":
                 raise ConfigError(f"{sec.key_path(key)} is for balls; this bearing has kind roller")
             opt[key] = sec.number(key, gt=0.5, lt=1.0)
+    from gear_rig.model.bearings.quality import QUALITY_CLASSES
+    opt["quality_class"] = sec.string("quality_class", "normal", choices=tuple(QUALITY_CLASSES))
     sec.finish()
     inner_race_m = pitch - d * math.cos(math.radians(angle))
     if inner_race_m <= journal_diameter_m:
@@ -544,7 +546,8 @@ def _parse(doc: Section, text: str) -> RigConfig:
     _unique_bodies(disks, list(gears.values()))
     bearings = _unique([_bearing(s, shafts) for s in doc.sections("bearings", [])], "bearings")
     meshes = _unique([_mesh(s, gears) for s in doc.sections("meshes", [])], "meshes")
-    stages = parse_stages(doc, shafts, materials, set(shafts) | set(gears) | {d.name for d in disks} | set(bearings))
+    stages = parse_stages(doc, shafts, materials, set(shafts) | set(gears) | {d.name for d in disks} | set(bearings),
+                          rolling_elements=_rolling_elements)
     bodies = {b.name: b for b in disks} | gears
     drive = parse_drive(doc.section("drive"), shafts, bodies, bearings)
     damping = _damping(doc.section("damping", None))

@@ -43,6 +43,9 @@ def _serve(conn, config_yaml: str, source: str, settings) -> None:
         token, faults = request
         try:
             tables = build_mesh_tables(model, settings, faults, cache, instance_cache)
+            if model.planetary:     # the stages' meshes after the parallel ones, as MeshContact builds them
+                from gear_rig.engine.mesh.stage_tables import build_stage_tables
+                tables = tables + build_stage_tables(model, settings, faults, cache, instance_cache)
             conn.send((token, (tables, stack_tables(tables) if tables else None), None))
         except Exception as exc:  # noqa: BLE001 - reported to the node, which builds them itself
             conn.send((token, None, f"{type(exc).__name__}: {exc}"))

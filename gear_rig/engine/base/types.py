@@ -150,6 +150,13 @@ class EngineSettings:
     channels: the names of the channels to compute (gear_rig/engine/core/selection.py; "time" is always the first);
     None = every channel. The others are not computed, and the kept ones are the same samples as in a run of every
     channel.
+
+    bearing_emission: every bearing with rolling-element geometry emits what a healthy bearing of its quality class
+    does (varying compliance, waviness, roughness; gear_rig/engine/bearings/emission.py): its geometry errors from
+    instance_seed, its roughness and cage slip from the Engine's seed (the run's). False = bearings are linear
+    springs only (the engine before issue 21). mesh_friction: the contact meshes' sliding tooth friction, reversing
+    at the pitch point, with a friction coefficient of the run seed's and a random lubricant-film part
+    (gear_rig/engine/mesh/friction.py); False = frictionless teeth.
     """
 
     sample_rate_hz: float = 50_000.0
@@ -175,6 +182,8 @@ class EngineSettings:
     contact_loss: bool = True
     channels: tuple[str, ...] | None = None
     variability: bool = True
+    bearing_emission: bool = True
+    mesh_friction: bool = True
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -215,7 +224,8 @@ def default_sensors(model, sample_rate_hz: float = 50_000.0) -> tuple[SensorSpec
     0.5 mm/s^2/sqrt(Hz); anti-alias min(10 kHz, 0.4 fs); +/-500 m/s^2, 24 bit) and an x/y proximity probe at every
     bearing, measuring the journal relative to the housing (0.05 nm/sqrt(Hz), same anti-alias, +/-1 mm, 24 bit:
     a 0.12 nm step). In a rig with a rigid housing the accelerometers sit on the bearings' shaft nodes
-    (docs/sensors.md)."""
+    (docs/sensors.md). A planetary stage's ring sensors get an accelerometer each, as those on the housing
+    (docs/planetary.md, "The transfer path")."""
     bw = min(10_000.0, 0.4 * sample_rate_hz)
     out = []
     for b in model.config.bearings:
@@ -225,4 +235,9 @@ def default_sensors(model, sample_rate_hz: float = 50_000.0) -> tuple[SensorSpec
     for b in model.config.bearings:
         out.append(SensorSpec(f"prox_{b.name}", "proximity", b.name, "xy", noise_density=5e-11,
                               bandwidth_hz=bw, range=1e-3, resolution_bits=24))
+    for stage in getattr(model.config, "planetary_stages", ()):     # planetary stages: each ring sensor (same chain)
+        for r in stage.ring_sensors:
+            out.append(SensorSpec(f"acc_{r.name}", "accelerometer", r.name, "xyz", noise_density=5e-4,
+                                  bandwidth_hz=bw, range=500.0, resolution_bits=24,
+                                  mounted_resonance_hz=MOUNTED_RESONANCE_HZ, mounted_q=MOUNTED_Q))
     return tuple(out)

@@ -18,13 +18,14 @@ import numpy as np
 
 from gear_rig.engine.base import jit
 from gear_rig.engine.base.types import Block, EngineSettings, default_sensors
+from gear_rig.engine.bearings.emission import BearingEmission
 from gear_rig.engine.bearings.loads import BearingLoads
 from gear_rig.engine.core import kernels, shared
 from gear_rig.engine.core.columns import drive_columns, kinematic_columns
 from gear_rig.engine.core.inputs import InputBuilder
 from gear_rig.engine.core.outputs import build_outputs
 from gear_rig.engine.core.pipeline import output_pool
-from gear_rig.engine.core.products import make_plan, product_parts, run_products
+from gear_rig.engine.core.products import ProductPlan, make_plan, product_parts, run_products
 from gear_rig.engine.core.reduction import relayout_inputs, rigid_inertia_kg_m2
 from gear_rig.engine.core.scan import numpy_scan
 from gear_rig.engine.core.schedule import SystemCache, auto_spacing_rad_s
@@ -33,7 +34,9 @@ from gear_rig.engine.core.start_state import harmonic_index, steady_start
 from gear_rig.engine.core.unit import UnitDay
 from gear_rig.engine.drive.ideal import Drive
 from gear_rig.engine.faults import Faults
+from gear_rig.engine.faults.bearing import defect_bearing_names
 from gear_rig.engine.mesh.contact import MeshContact
+from gear_rig.engine.mesh.friction import MeshFriction
 from gear_rig.engine.sensors.chain import SensorChain
 from gear_rig.errors import ConfigError
 
@@ -95,6 +98,10 @@ class Engine:
         self.selection = sel = select(layout, st.channels, len(self.shaft_names), self.controlled)
         self.channels = sel.channels
         self._plan = make_plan(sel, layout.n_ideal, layout.n_sensor_rows, [e[0] for e in sel.encoders])
+        # every published row in layout order, for a transfer path (planetary ring sensors: `_transfer_rows`)
+        self._full_plan = ProductPlan(np.arange(layout.n_published, dtype=np.intp), np.arange(layout.n_ideal),
+                                      np.zeros(0, dtype=np.intp), layout.n_ideal)
+        self._mesh_force_rows = layout.mesh_force_rows
         self.chain = SensorChain(self.sensor_channel_specs, st.sample_rate_hz, seed, keep=sel.sensor_rows)
         self._faults = Faults()
         self._coupling, self._couplings = self.unit.coupling_for(self.base_model, self._faults, self.shaft_names)
@@ -113,8 +120,18 @@ class Engine:
         if self.mesh_conditions is not None:
             self.contact.set_conditions(*self.mesh_conditions.at(0))
         self.seed = seed
-        self._defect_bearings: tuple[str, ...] = ()
+        # bearings with force columns: every rolling-element bearing when the healthy emission is on (its
+        # varying compliance, waviness and roughness: gear_rig/engine/bearings/emission.py), else the defective ones
+        self._emitting = (tuple(b.name for b in cfg.bearings if b.rolling_elements is not None)
+                          if st.bearing_emission else ())
+        self._defect_bearings: tuple[str, ...] = self._emitting
+        self._corrected_bearings: tuple[str, ...] = ()      # with a localized defect: static correction too
+        self.bearing_emission = (BearingEmission(model, self._emitting, st.sample_rate_hz, st.instance_seed, seed,
+                                                 self.shaft_names) if self._emitting else None)
         self.bearing_defects = None          # BearingDefectSet of the faults' localized bearing defects
+        self.friction = (MeshFriction(model, self.contact.tables, st.sample_rate_hz, seed)   # the teeth's friction
+                         if st.mesh_friction and any(t.model == 1 for t in self.contact.tables) else None)
+        self._friction_meshes: tuple[int, ...] = self.friction.meshes if self.friction is not None else ()
         self._load_key = None
         self._load_interval = -1
         self.sample_index = 0
@@ -140,7 +157,8 @@ class Engine:
         st = self.settings
         self.model = model
         self.reduced = shared.reduction(model, st.cutoff_hz, self.output_rows, st.motor_node, st.load_node,
-                                        self._defect_bearings, self._couplings)
+                                        self._defect_bearings, self._couplings, self._friction_meshes,
+                                        self._corrected_bearings)
         lay = self.reduced.layout
         self.bearing_loads = (BearingLoads(model, self.reduced.B[:, lay.slices["torque"].start], self._defect_bearings)
                               if self._defect_bearings else None)
@@ -156,10 +174,26 @@ class Engine:
             self._cache.close()
         self._cache = SystemCache(self.reduced, self.dt, spacing, st.max_cached_systems, origin)
         self._products = {}
-        self._fb_cols = lay.columns(["mesh_force"])[self.contact.meshes]
+        self._fb_cols = self.contact.feedback_columns(lay)
         self._bearing_cols = lay.columns(["bearing"])
+        self._friction_cols = lay.columns(["friction"])
         obs0 = self.n_published
         self._obs_rows = np.arange(obs0, obs0 + 2 * self.contact.n_meshes)
+        self.transfer = self._transfer_path(model)
+
+    def _transfer_path(self, model):
+        """The ring sensors' rotating transfer path (gear_rig/engine/sensors/transfer_path.py), None without one."""
+        if not any(stage.config.ring_sensors for stage in model.planetary):
+            return None
+        from gear_rig.engine.sensors.transfer_path import RingTransferPath
+        from gear_rig.model.planetary.loads import elastic_static, stage_mesh_forces
+        q = elastic_static(model, self.reduced.B[:, self.reduced.layout.slices["torque"].start])
+        n_par = len(model.train.meshes)
+        static = np.concatenate([np.zeros(n_par), stage_mesh_forces(model, q)[:, 0]])
+        first_mesh_row = 3 * len(model.config.gears)
+        path = RingTransferPath(model, self.sensor_channel_specs, self.n_ideal, lambda k: first_mesh_row + k, static,
+                                self.shaft_names)
+        return path if path else None
 
     def _system(self, speed: float):
         return self._cache.get(speed)
@@ -176,6 +210,7 @@ class Engine:
         obs = self._obs_rows
         parts = {
             **product_parts(self._plan, sys.CZ, sys.D, cols),
+            **({"full": product_parts(self._full_plan, sys.CZ, sys.D, cols)} if self.transfer is not None else {}),
             "G": np.ascontiguousarray(sys.Gs[active_cols]),
             "Dobs": np.ascontiguousarray(sys.D[obs][:, active_cols].T),      # [active, obs]
             "cobs": np.ascontiguousarray(sys.CZ[obs]),
@@ -254,15 +289,18 @@ class Engine:
         faults = faults if isinstance(faults, Faults) else Faults.from_dict(faults)
         if not resolved:
             faults = faults.resolved(self.base_model)
-        defect_bearings = tuple(b.name for b in self.base_model.config.bearings
-                                if any(d.bearing == b.name for d in faults.bearing_defects))
+        corrected = defect_bearing_names(self.base_model, faults.bearing_defects)     # (planet bearings last)
+        rig_bearings = tuple(b.name for b in self.base_model.config.bearings)
+        defect_bearings = tuple(b for b in rig_bearings if b in self._emitting or b in corrected) + tuple(
+            b for b in corrected if b not in rig_bearings)
         coupling, couplings = self.unit.coupling_for(self.base_model, faults, self.shaft_names)
         if (faults.bearing_stiffness_loss != self._faults.bearing_stiffness_loss
-                or defect_bearings != self._defect_bearings or couplings != self._couplings):
+                or defect_bearings != self._defect_bearings or corrected != self._corrected_bearings
+                or couplings != self._couplings):
             # a new reduction: stiffness loss changes the model, a defect bearing adds input columns
             if self._pending is None:   # the state is mapped to the new model at the next step (needs u_k)
                 self._pending = (self._sys, self.reduced, self._z.copy())
-            self._defect_bearings = defect_bearings
+            self._defect_bearings, self._corrected_bearings = defect_bearings, corrected
             self._couplings = couplings
             self._set_reduced(shared.worn_model(self.base_model, faults))
             self._sys = self._system(self._sys.input_speed_rad_s)
@@ -412,6 +450,20 @@ class Engine:
                     for f in pending:
                         f.result()
 
+    def _transfer_rows(self, X, F, parts, Y, pos: int, end: int, slot: int) -> None:
+        """The ring sensors' transfer path works on the layout's rows (it reads the stage meshes' forces and the ring
+        sensors' rows, and turns them with the carrier): every published row's product into a full-width buffer, the
+        path applied there, and the kept ideal and sensor columns of Y taken from it."""
+        sel, plan = self.selection, self._plan
+        Yf = self._buffer(f"YF{slot}", (end - pos, self._full_plan.width))
+        run_products(X, parts["full"], Yf)
+        if F is not None:
+            Yf[:, self._mesh_force_rows] = F
+        self.transfer.apply(Yf, self._block_phi[pos:end], self._block_load[pos:end])
+        Y[:, plan.ideal_y] = Yf[:, sel.ideal_rows]
+        if len(sel.sensor_rows):
+            Y[:, plan.sensor_y0:plan.sensor_y0 + len(sel.sensor_rows)] = Yf[:, self.n_ideal + sel.sensor_rows]
+
     def _light_outputs(self) -> bool:
         """Whether a chunk's outputs leave the output thread room for the next chunks' input products (at most eight
         product rows and eight sensor channels)."""
@@ -440,6 +492,8 @@ class Engine:
         n, plan, sel = end - pos, self._plan, self.selection
         Y = self._buffer(f"Y{slot}", (n, plan.width))
         run_products(X, parts, Y)
+        if self.transfer is not None:       # planetary ring sensors: the planets' passing (sensors/transfer_path.py)
+            self._transfer_rows(X, F, parts, Y, pos, end, slot)
         if self._runout_y is not None:      # the probe tracks' runout, in the gap the probes measure
             Y[:, self._runout_y] += self._runout[pos:end][:, self._runout_kept]
         out = data[pos:end]
@@ -454,10 +508,11 @@ class Engine:
 
     def _bearing_defect_forces(self, phi: np.ndarray, speed: np.ndarray, direction: np.ndarray,
                                out: np.ndarray) -> None:
-        """The localized bearing defects' impact forces of this block into out[n, 2 x defect bearings] (on the
-        shaft; the input matrix puts the reaction on the housing). The load zone follows the static load of the
-        commanded load torque (gear_rig/engine/bearings/loads.py), updated at fixed sample indices (multiples of
-        LOAD_ZONE_SAMPLES), so a run gives the same impacts however it is cut into blocks."""
+        """The bearings' forces of this block into out[n, 2 x force bearings] (on the shaft; the input matrix puts
+        the reaction on the housing): the healthy bearings' emission plus the localized defects' impacts. The load
+        zone follows the static load of the commanded load torque (gear_rig/engine/bearings/loads.py), updated at
+        fixed sample indices (multiples of LOAD_ZONE_SAMPLES), so a run gives the same forces however it is cut into
+        blocks."""
         k0, n = self.sample_index, len(speed)
         speeds = speed[:, None] * self.drive.ratios[None, :]
         pos = 0
@@ -468,9 +523,19 @@ class Engine:
                 self._load_interval = interval
                 load = float(self._torque_at(interval * LOAD_ZONE_SAMPLES, 1)[0] * direction[pos])
                 if load != self._load_key:
-                    self.bearing_defects.set_loads(self.bearing_loads.load(load))
+                    loads = self.bearing_loads.load(load)
+                    for source in (self.bearing_emission, self.bearing_defects):
+                        if source is not None:
+                            source.set_loads(loads)
                     self._load_key = load
-            out[pos:end] = self.bearing_defects.step(phi[pos:end], speeds[pos:end]).reshape(end - pos, -1)
+            if self.bearing_emission is not None:       # the emitting bearings are the first (all, in rig order)
+                self.bearing_emission.step(phi[pos:end], speeds[pos:end], out[pos:end, :2 * len(self._emitting)])
+            else:
+                out[pos:end] = 0.0
+            if self.bearing_defects is not None:
+                at = [self._defect_bearings.index(b) for b in self.bearing_defects.bearings]
+                cols = np.ravel(np.column_stack([2 * np.array(at), 2 * np.array(at) + 1]))
+                out[pos:end, cols] += self.bearing_defects.step(phi[pos:end], speeds[pos:end]).reshape(end - pos, -1)
             pos = end
 
     def _steady_start(self, speed: float, accel: float, phi: np.ndarray, direction: float, cols: np.ndarray,
@@ -480,7 +545,8 @@ class Engine:
         st = self.settings
         key = (self._sys, speed, accel, phi.tobytes(), direction, cols.tobytes(), torque,
                repr(self._faults.to_dict()), st.mesh_physics, st.mesh_fluctuation, st.tooth_errors, st.contact_loss,
-               st.instance_seed, self.unit.variability is not None and self.seed)    # the unit and its day
+               st.bearing_emission, st.mesh_friction, st.instance_seed,
+               self.unit.variability is not None and self.seed)    # the unit and its day
         return shared.start_state(self.model, key,
                                   lambda: steady_start(self, speed, accel, phi, direction, cols, torque))
 
@@ -509,11 +575,16 @@ class Engine:
             direction = np.sign(speed)
             direction[direction == 0] = self.direction0
         base = self.inputs.active_columns(self.reduced.layout, torque)
-        cols = np.concatenate([base, self._bearing_cols]) if self.bearing_defects is not None else base
+        forced = self.bearing_defects is not None or self.bearing_emission is not None
+        cols = np.concatenate([base] + ([self._bearing_cols] if forced else [])
+                              + ([self._friction_cols] if self.friction is not None else []))
         u = self._buffer("U", (n, len(cols)))
         self.inputs.build_fast(speed, accel, phi, cos, sin, torque, direction, u[:, :len(base)], base)
-        if self.bearing_defects is not None:
-            self._bearing_defect_forces(phi, speed, direction, u[:, len(base):])
+        nb = len(self._bearing_cols) if forced else 0
+        if forced:
+            self._bearing_defect_forces(phi, speed, direction, u[:, len(base):len(base) + nb])
+        if self.friction is not None:
+            self.friction.signals(theta, speed, np.broadcast_to(torque, speed.shape), u[:, len(base) + nb:])
         if not self._started:
             self._started = True
             if self.settings.start_at_equilibrium:      # (bearing impacts are transients: not in the start state)
@@ -528,6 +599,8 @@ class Engine:
         self._twist = self._buffer("twist", (n, len(self._plan.twist_y))) if len(self._plan.twist_y) else None
         if self._runout_y is not None:
             self._runout = self.runout.values(phi, self._buffer("runout", (n, len(self.runout.rows))))
+        if self.transfer is not None:
+            self._block_phi, self._block_load = phi, torque * direction
         self._dynamics(u, cols, speed, theta, data)
         drive_columns(self.selection, data, self.drive, self.encoders, self._twist, phi, speed)
         kinematic_columns(self.selection, data, k, self.dt, speed, self.drive.ratios, phi, self.tacho_shaft,

@@ -7,7 +7,8 @@ the operating point, the worn model of a bearing-stiffness fault. Each is a dete
 a shared one gives the samples a fresh one gives, bit for bit; they are read-only once built. Kept per model (dropped
 with it) in bounded least-recently-used tables:
 
-  reduction    key: cut-off, the output rows (their bytes), motor and load node, defect bearings, couplings
+  reduction    key: cut-off, the output rows (their bytes), motor and load node, force bearings, couplings,
+               friction meshes, corrected bearings
   system       key: the reduction, speed, sample period         (gear_rig/engine/core/schedule.py builds them)
   grid spacing key: the reduction, probe speed                  (its error-controlled speed grid)
   start state  key: the system, the first sample's inputs, faults, mesh switches, the unit and its day
@@ -81,12 +82,14 @@ def rows_key(rows) -> str:
 
 
 def reduction(model, cutoff_hz: float, rows, motor_node: int, load_node, defect_bearings: tuple,
-              couplings: tuple = ()):
+              couplings: tuple = (), friction_meshes: tuple = (), corrected_bearings: tuple | None = None):
     """The ReducedModel of these arguments (gear_rig/engine/core/reduction.py), shared."""
     from gear_rig.engine.core.reduction import ReducedModel
-    key = (float(cutoff_hz), rows_key(rows), motor_node, load_node, tuple(defect_bearings), repr(couplings))
+    key = (float(cutoff_hz), rows_key(rows), motor_node, load_node, tuple(defect_bearings), repr(couplings),
+           tuple(friction_meshes), None if corrected_bearings is None else tuple(corrected_bearings))
     return tables(model)["reduction"].get_or(
-        key, lambda: ReducedModel(model, cutoff_hz, rows, motor_node, load_node, defect_bearings, couplings))
+        key, lambda: ReducedModel(model, cutoff_hz, rows, motor_node, load_node, defect_bearings, couplings,
+                                  friction_meshes, corrected_bearings))
 
 
 def system(reduced, speed_rad_s: float, sample_period_s: float):

@@ -8,10 +8,14 @@ contact (gear_rig.model.gears.stiffness):
   crack  a root crack of depth `depth_fraction` of the tooth thickness at the root (0 < d < the deepest crack the
          tooth takes, ~0.8; Chen & Shao 2011 / Mohammed et al. 2013), through `width_fraction` of the face from
          the face end (1 = the whole face), at 45 deg to the tooth centre line: a loss of that tooth's stiffness;
-  chip   the tip broken off over `size_mm` of profile (measured along the path of contact from the tip) and
-         `width_fraction` of the face from the face end: that part of the flank carries no load;
-  spall  a pit `size_mm` long along the profile, centred at the pitch point, over `width_fraction` of the face
-         (centred): that part of the flank carries no load.
+  chip   the tip corner broken off at the face end: `size_mm` of profile lost at the face end (measured along the
+         path of contact from the tip), the fracture line running as a quarter ellipse to the tip at
+         `width_fraction` of the face (default 0.5): that part of the flank carries no load;
+  spall  an elliptical pit `size_mm` long along the profile, centred on the pitch line, `width_fraction` of the
+         face wide (centred; default: SPALL_ASPECT x its length, at most the face: pits spread along the pitch line
+         as they grow): that part of the flank carries no load.
+The tooth's bending shares a lost contact's load along the contact line (gear_rig.model.gears.stiffness,
+`coupling_length_m`), so a pit much smaller than the tooth depth costs little more than its Hertzian contact.
 `severity` in [0, 1] is the dimensionless size of earlier versions; a defect given only a severity gets the
 physical size it maps to (documented in docs/engine.md): crack depth_fraction = 0.75 severity; chip size_mm =
 severity x the addendum; spall size_mm = severity x half the path of contact. `Faults.resolved(model)` fills in
@@ -31,10 +35,20 @@ from dataclasses import asdict, dataclass, replace
 from gear_rig.engine.faults.bearing import parse_bearing_defects, validate_bearing_defects
 from gear_rig.engine.faults.checks import entries, number, required, short, unique
 from gear_rig.engine.faults.coupling import parse_coupling_misalignment
+from gear_rig.engine.faults.planetary import (
+    FLANKS,
+    check_flank,
+    parse_position_errors,
+    stage_gear,
+    stage_gear_names,
+    validate_position_errors,
+)
+from gear_rig.engine.faults.planetary import tooth_size_limits as stage_tooth_size_limits
 from gear_rig.errors import ConfigError
 
 TOOTH_DEFECT_KINDS = ("crack", "chip", "spall")
-DEFAULT_WIDTH = {"crack": 1.0, "chip": 0.5, "spall": 0.3}
+DEFAULT_WIDTH = {"crack": 1.0, "chip": 0.5, "spall": None}     # None: SPALL_ASPECT x the spall's length
+SPALL_ASPECT = 2.0
 CRACK_DEPTH_PER_SEVERITY = 0.75
 
 
@@ -49,6 +63,7 @@ class ToothDefect:
     depth_fraction: float | None = None
     size_mm: float | None = None
     width_fraction: float | None = None
+    flank: str | None = None         # a planet tooth only: 'sun', 'ring' or 'both' (engine/faults/planetary.py)
 
 
 @dataclass(frozen=True)
@@ -77,6 +92,7 @@ class Faults:
     bearing_stiffness_loss: tuple[BearingStiffnessLoss, ...] = ()
     bearing_defects: tuple = ()          # gear_rig.engine.faults.bearing.BearingDefect (localized spalls)
     coupling_misalignment: tuple = ()    # gear_rig.engine.faults.coupling.CouplingMisalignment
+    planet_position_errors: tuple = ()   # gear_rig.engine.faults.planetary.PlanetPositionError
 
     @classmethod
     def from_dict(cls, d: dict | None, path: str = "faults") -> Faults:
@@ -84,11 +100,11 @@ class Faults:
         if not isinstance(d, dict):
             raise ConfigError(f"{path} must be a mapping, got {type(d).__name__}")
         extra = set(d) - {"tooth_defects", "added_unbalance", "bearing_stiffness_loss", "bearing_defects",
-                          "coupling_misalignment"}
+                          "coupling_misalignment", "planet_position_errors"}
         if extra:
             raise ConfigError(f"{path} has unknown key(s) {short(sorted(map(str, extra)))}")
         teeth = []
-        allowed = {"gear", "tooth", "severity", "kind", "depth_fraction", "size_mm", "width_fraction"}
+        allowed = {"gear", "tooth", "severity", "kind", "depth_fraction", "size_mm", "width_fraction", "flank"}
         for i, t in enumerate(entries(d, "tooth_defects", path, allowed)):
             p = f"{path}.tooth_defects[{i}]"
             tooth = required(t, "tooth", p)
@@ -111,6 +127,10 @@ class Faults:
                 opt["size_mm"] = number(t["size_mm"], f"{p}.size_mm", 0.0, 1000.0, lo_open=True)
             if t.get("width_fraction") is not None:
                 opt["width_fraction"] = number(t["width_fraction"], f"{p}.width_fraction", 0.0, 1.0, lo_open=True)
+            if t.get("flank") is not None:
+                opt["flank"] = t["flank"]
+                if opt["flank"] not in FLANKS:
+                    raise ConfigError(f"{p}.flank must be one of {FLANKS}, got {short(opt['flank'])}")
             severity = number(t.get("severity", 0.0), f"{p}.severity", 0.0, 1.0)
             gear = required(t, "gear", p)
             if not isinstance(gear, str):
@@ -131,32 +151,44 @@ class Faults:
                                             number(required(b, "fraction", p), f"{p}.fraction", 0.0, 0.99)))
         unique(brg, lambda e: e.bearing, f"{path}.bearing_stiffness_loss", "stiffness loss")
         return cls(tuple(teeth), tuple(unb), tuple(brg), parse_bearing_defects(d, path),
-                   parse_coupling_misalignment(d, path))
+                   parse_coupling_misalignment(d, path), parse_position_errors(d, path))
 
     def to_dict(self) -> dict:
-        out = {"tooth_defects": [asdict(t) for t in self.tooth_defects],
+        out = {"tooth_defects": [_tooth_dict(t) for t in self.tooth_defects],
                "added_unbalance": [asdict(u) for u in self.added_unbalance],
                "bearing_stiffness_loss": [asdict(b) for b in self.bearing_stiffness_loss],
                "bearing_defects": [b.to_dict() for b in self.bearing_defects]}
         if self.coupling_misalignment:      # (only when set: labels of other faults keep their earlier form)
             out["coupling_misalignment"] = [c.to_dict() for c in self.coupling_misalignment]
+        if self.planet_position_errors:     # only when set: a parallel rig's labels stay as they were
+            out["planet_position_errors"] = [e.to_dict() for e in self.planet_position_errors]
         return out
 
     def resolved(self, model) -> Faults:
         """The same faults with every tooth defect's physical size and width filled in (from its severity where
         the size was not given; module docstring), checked against the model's gears."""
-        from gear_rig.model.gears.pair import path_of_contact_m, tooth_size_limits
+        from gear_rig.model.gears.pair import contact_face_width_m, path_of_contact_m, tooth_size_limits
         self.validate_for(model)
         out = []
         for i, t in enumerate(self.tooth_defects):
-            gear = model.config.gear(t.gear)
             width = t.width_fraction if t.width_fraction is not None else DEFAULT_WIDTH[t.kind]
             p = f"faults.tooth_defects[{i}]"
-            try:
-                limits = tooth_size_limits(model, t.gear)
-                path_m = path_of_contact_m(model, t.gear)
-            except ValueError:      # no tooth geometry (a gear given by mass and inertias): sizes as given
-                limits, path_m = {"depth_fraction": 0.95, "size_mm": math.inf}, 0.0
+            if stage_gear(model.config, t.gear) is not None:     # a planetary stage's sun, ring or planet
+                limits, path_m = stage_tooth_size_limits(model, t.gear)
+                sg = stage_gear(model.config, t.gear)
+                stage = model.config.planetary_stages[sg.stage]
+                addendum_m = (stage.ring_addendum if sg.role == "ring" else stage.addendum_coefficient) \
+                    * stage.normal_module_m
+                face_m = stage.face_width_m
+            else:
+                gear = model.config.gear(t.gear)
+                addendum_m = gear.addendum_coefficient * gear.normal_module_m
+                try:
+                    limits = tooth_size_limits(model, t.gear)
+                    path_m = path_of_contact_m(model, t.gear)
+                    face_m = contact_face_width_m(model, t.gear)
+                except ValueError:      # no tooth geometry (a gear given by mass and inertias): sizes as given
+                    limits, path_m, face_m = {"depth_fraction": 0.95, "size_mm": math.inf}, 0.0, math.inf
             if t.kind == "crack":
                 depth = t.depth_fraction if t.depth_fraction is not None else CRACK_DEPTH_PER_SEVERITY * t.severity
                 deepest = limits["depth_fraction"]
@@ -168,13 +200,15 @@ class Faults:
             if t.size_mm is not None:
                 size = t.size_mm
             elif t.kind == "chip":
-                size = t.severity * gear.addendum_coefficient * gear.normal_module_m * 1e3
+                size = t.severity * addendum_m * 1e3
             else:
                 size = t.severity * 0.5 * path_m * 1e3
             longest = limits["size_mm"]
             if size > longest:
                 raise ConfigError(f"{p}.size_mm {size:g} is longer than the active profile of {t.gear!r} "
                                   f"({longest:.3f} mm along the path of contact)")
+            if width is None:
+                width = min(1.0, SPALL_ASPECT * size * 1e-3 / face_m) if math.isfinite(face_m) else 1.0
             out.append(replace(t, size_mm=size, width_fraction=width))
         return replace(self, tooth_defects=tuple(out))
 
@@ -183,11 +217,15 @@ class Faults:
         cfg = model.config
         gears = {g.name: g for g in cfg.gears}
         for i, t in enumerate(self.tooth_defects):
-            if t.gear not in gears:
-                raise ConfigError(f"faults.tooth_defects[{i}].gear {t.gear!r} is not a gear; have {sorted(gears)}")
-            if t.tooth >= gears[t.gear].teeth:
-                raise ConfigError(f"faults.tooth_defects[{i}].tooth must be < {gears[t.gear].teeth} "
+            staged = stage_gear(cfg, t.gear)
+            if t.gear not in gears and staged is None:
+                raise ConfigError(f"faults.tooth_defects[{i}].gear {t.gear!r} is not a gear; have "
+                                  f"{sorted(gears) + stage_gear_names(cfg)}")
+            teeth = staged.teeth if staged is not None else gears[t.gear].teeth
+            if t.tooth >= teeth:
+                raise ConfigError(f"faults.tooth_defects[{i}].tooth must be < {teeth} "
                                   f"(teeth of {t.gear!r}), got {t.tooth}")
+            check_flank(t.flank, staged, f"faults.tooth_defects[{i}]")
         bodies = {b.name for b in cfg.rigid_bodies}
         for i, u in enumerate(self.added_unbalance):
             if u.body not in bodies:
@@ -200,6 +238,15 @@ class Faults:
                                   f"have {sorted(bearings)}")
         if self.bearing_defects:
             validate_bearing_defects(tuple(self.bearing_defects), model)
+        if self.planet_position_errors:
+            validate_position_errors(self.planet_position_errors, cfg)
+
+
+def _tooth_dict(t: ToothDefect) -> dict:
+    d = asdict(t)
+    if d["flank"] is None:      # only planet teeth have one (a parallel rig's labels stay as they were)
+        del d["flank"]
+    return d
 
 
 def fault_label_json(faults_dict: dict, sim_time_s: float, sample_index: int) -> str:

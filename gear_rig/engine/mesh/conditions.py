@@ -2,7 +2,8 @@
 tooth damping and backlash (the models and their sources: gear_rig/model/variability/oil.py), updated every
 UPDATE_INTERVAL_S of simulated time at sample indices fixed from the run's first sample (so a run is the same however
 it is cut into blocks). Between updates the conditions hold; the oil temperature changes over minutes, so the steps
-are far below anything a sensor sees.
+are far below anything a sensor sees. A planetary stage's meshes take the stiffness and damping factors; their
+backlash change is left at zero (its thermal growth of the centre distance is not modelled).
 """
 
 from __future__ import annotations
@@ -24,6 +25,10 @@ class MeshConditions:
         cfg = model.config
         self.centre_m, self.alpha_n = [], []
         for k in mesh_indices:
+            if int(k) >= len(model.train.meshes):   # a planetary stage's mesh: the oil's stiffness and damping only
+                self.centre_m.append(None)
+                self.alpha_n.append(None)
+                continue
             m = model.train.meshes[int(k)]
             ga, gb = cfg.gear(m.driving_gear), cfg.gear(m.driven_gear)
             self.centre_m.append(ga.pitch_radius_m + gb.pitch_radius_m)
@@ -45,6 +50,6 @@ class MeshConditions:
         ref = self.oil.reference_c
         sf = np.full(self.n, float(mesh_stiffness_factor(temp, ref)))
         df = np.full(self.n, float(mesh_damping_factor(temp, self.oil)))
-        db = np.array([float(backlash_change_m(temp, ref, a, al)) for a, al in zip(self.centre_m, self.alpha_n,
-                                                                                   strict=True)])
+        db = np.array([0.0 if a is None else float(backlash_change_m(temp, ref, a, al))
+                       for a, al in zip(self.centre_m, self.alpha_n, strict=True)])
         return sf, df, db

@@ -56,7 +56,7 @@ class MeshContact:
         self.tables = self._build(None)
         self.meshes = np.array([t.mesh for t in self.tables], dtype=np.intp)
         self.n_meshes = len(self.tables)
-        self._arrays = stack_tables(self.tables) if self.tables else None
+        self._arrays = self._stack(self.tables) if self.tables else None
         nm = self.n_meshes           # the contact kernel's work arrays (it allocates nothing itself)
         self._work_obs = np.zeros(2 * nm)
         self._work_kl, self._work_el = np.zeros((nm, kernels.MAX_PAIRS)), np.zeros((nm, kernels.MAX_PAIRS))
@@ -76,21 +76,44 @@ class MeshContact:
                                for t in tables]
         self._driven_shaft = [shafts.index(self.model.config.gear(self.model.train.meshes[t.mesh].driven_gear).shaft)
                               for t in tables]
+        if self.model.planetary:    # the stages' meshes after the parallel ones (engine/mesh/stage_tables.py)
+            from gear_rig.engine.mesh.stage_tables import build_stage_tables
+            stage = build_stage_tables(self.model, self.settings, faults, self._cache, self._instance_cache)
+            tables = tables + stage
+            self._driving_shaft += [-1] * len(stage)
+            self._driven_shaft += [-1] * len(stage)
         return tables
+
+    def feedback_columns(self, layout) -> np.ndarray:
+        """The input columns of the contact meshes' feedback dF: a parallel mesh's in the `mesh_force` group, a stage
+        mesh's in `stage_mesh_force` (core/reduction.py)."""
+        n_par = len(self.model.train.meshes)
+        mf = layout.slices["mesh_force"].start
+        sf = layout.slices["stage_mesh_force"].start if "stage_mesh_force" in layout.slices else 0
+        return np.array([mf + k if k < n_par else sf + k - n_par for k in self.meshes], dtype=np.intp)
 
     def set_faults(self, faults, tables=None, arrays=None) -> None:
         """Tables of resolved `faults` (built now unless given: build_mesh_tables of this model and settings, and
-        their stack_tables arrays)."""
+        their stack_tables arrays; a planetary rig's are always built here, with its stage meshes)."""
         if not self.tables:
             return
         tables = self._build(faults) if tables is None else list(tables)
         if [t.mesh for t in tables] != list(self.meshes):
             raise ValueError("a fault change must not change which meshes have a contact model")
         self.tables = tables
-        self._arrays = stack_tables(tables) if arrays is None else arrays
+        self._arrays = self._stack(tables) if arrays is None else self._coupled(arrays)
         self._pair_floor[:] = np.iinfo(np.int64).min        # the cached table rows are the old tables'
         if self._conditions is not None:
             self.set_conditions(*self._conditions)
+
+    def _stack(self, tables) -> dict:
+        """The kernel's arrays; a rig with planetary stages has its meshes solved as one coupled set (kernels.py)."""
+        return self._coupled(stack_tables(tables))
+
+    def _coupled(self, arrays: dict) -> dict:
+        if self.model.planetary:
+            arrays["mesh_i"][:, 2] = 1
+        return arrays
 
     def set_conditions(self, stiffness_factor, damping_factor, backlash_change_m) -> None:
         """The day's mesh conditions (gear_rig/engine/mesh/conditions.py): each contact mesh's tooth-pair stiffness
@@ -124,8 +147,9 @@ class MeshContact:
         d0, dd0 = layout.slices["delta"].start, layout.slices["ddelta"].start
         delta = np.zeros((n, self.n_meshes))
         ddelta = np.zeros((n, self.n_meshes))
+        n_par = len(self.model.train.meshes)
         for j, k in enumerate(self.meshes):
-            if d0 + k in where:
+            if k < n_par and d0 + k in where:     # (a stage mesh has no displacement excitation input)
                 delta[:, j] = u[:, where[d0 + k]]
                 ddelta[:, j] = u[:, where[dd0 + k]]
         return delta, ddelta
@@ -147,7 +171,7 @@ class MeshContact:
         exc = mesh_excitations(self.model)
         for j, t in enumerate(self.tables):
             if t.model != 1 or shaft not in (self._driving_shaft[j], self._driven_shaft[j]):
-                continue
+                continue                # (stage meshes: -1, their periodic part is left to the start transient)
             ratio = self.model.train.speed_ratio[self.model.config.shafts[shaft].name]
             phase = t.phase_rate / ratio * theta + t.phase_offset      # theta is this shaft's own angle
             p0 = exc[t.mesh].force_per_load_torque_per_m * torque_n_m / t.stiffness_n_per_m
