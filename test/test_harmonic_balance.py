@@ -121,7 +121,8 @@ def _engine_lines(model, rpm, torque, fs, settle_s, tooth_errors, instance_seed=
     from gear_rig.analysis.periodic import fundamental_revolutions
     from gear_rig.engine import Engine, EngineSettings
     st = EngineSettings(sample_rate_hz=fs, initial_speed_rad_s=rpm * RPM, initial_torque_n_m=torque,
-                        tooth_errors=tooth_errors, contact_loss=False, sensors=(), instance_seed=instance_seed)
+                        tooth_errors=tooth_errors, contact_loss=False, sensors=(), instance_seed=instance_seed,
+                        bearing_emission=False, mesh_friction=False, variability=False)   # not in the model
     eng = Engine(model, st, seed=0)
     n_rev = fundamental_revolutions(model, eng.contact.tables)
     period = float(n_rev) * 60.0 / rpm

@@ -84,7 +84,7 @@ def test_gear_rig_score_on_a_generated_dataset(tmp_path):
                        "channels": ["tacho", "acc_b1a.y", "acc_b2a.y"],
                        "design": {"speeds": [{"rpm": 3000}], "loads_n_m": [800.0],
                                   "faults": [{"kind": "healthy"},
-                                             {"kind": "tooth_chip", "target": "gear1", "sizes": [0.2, 5.0]}],
+                                             {"kind": "tooth_spall", "target": "gear1", "sizes": [0.2, 8.0]}],
                                   "onsets_s": [0.5], "instances": 2, "noise_seeds": 1}}, "score.yaml")
     out = tmp_path / "ds"
     with local_cluster(2) as cluster, Client(cluster) as client:
@@ -93,12 +93,13 @@ def test_gear_rig_score_on_a_generated_dataset(tmp_path):
             assert main(["score", str(out), "--scheduler", client.scheduler.address, "--no-progress"]) == 0
     score = out / "score"
     for name in ("scores.csv", "summary.csv", "scores.md", "windows.parquet", "indicator_vs_size.png",
-                 "roc_tooth_chip_gear1.png"):
+                 "roc_tooth_spall_gear1.png"):
         assert (score / name).is_file(), name
     summary = {float(r["fault_size"]): r for r in csv.DictReader(open(score / "summary.csv", encoding="utf-8"))}
-    # a 5 mm chip on the pinion at 800 N m takes the contact off half its face for part of every mesh: its
-    # impacts stand out of every unit's tooth-error signature; a 0.2 mm one is buried in it
-    big = summary[5.0]
+    # an 8 mm spall on the pinion at 800 N m (an elliptical pit across much of the contact path, its width growing
+    # with its length: docs/mesh-physics.md) stands out of every unit's tooth-error signature; a 0.2 mm one is
+    # buried in it
+    big = summary[8.0]
     assert big["shaft"] == "shaft1" and float(big["auc_fm4"]) > 0.95 and big["verdict"].startswith("trivial")
-    assert float(summary[0.2]["auc_fm4"]) < float(big["auc_fm4"])   # AUC rises with the chip's size
-    assert "| tooth_chip gear1 | 5.000 | shaft1 |" in (score / "scores.md").read_text(encoding="utf-8")
+    assert float(summary[0.2]["auc_fm4"]) < float(big["auc_fm4"])   # AUC rises with the spall's size
+    assert "| tooth_spall gear1 | 8.000 | shaft1 |" in (score / "scores.md").read_text(encoding="utf-8")

@@ -2,6 +2,7 @@
 deterministic, the .mcap is a rosbag2-compatible recording that an independent reader opens, errors are one line."""
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -95,13 +96,17 @@ def test_seed_determinism(runs):
     names = list(np.load(d / "a.npz")["names"])
     k = names.index("mesh12.force")
     assert not np.array_equal(a[:, k], c[:, k])
-    # ... while on the paper's rig (no variability, an ideal drive) only the noisy sensor channels differ
-    paper = REPO / "config" / "three_shaft_rig.yaml"
-    for name, seed in (("p11.npz", "11"), ("p12.npz", "12")):
-        gear_rig("simulate", paper, "--duration", "0.3", "--sample-rate", FS, "--out", d / name, "--seed", seed,
-                 "--speed-rpm", "3000", "--torque", "100")
-    p, q = (np.load(d / n)["data"] for n in ("p11.npz", "p12.npz"))
-    k = list(np.load(d / "p11.npz")["names"]).index("mesh12.force")
+    # ... while on the paper's rig (no variability, an ideal drive) with the healthy bearings' emission and the
+    # tooth friction off (their roughness, film and friction coefficient are the run seed's too) only the noisy
+    # sensor channels differ
+    from gear_rig.engine import Engine, EngineSettings
+    from gear_rig.model.assembly import assemble
+    from gear_rig.model.config_load import load_config
+    paper = assemble(load_config(REPO / "config" / "three_shaft_rig.yaml"))
+    st = EngineSettings(sample_rate_hz=float(FS), initial_speed_rad_s=3000 * math.pi / 30, initial_torque_n_m=100.0,
+                        bearing_emission=False, mesh_friction=False)
+    p, q = (Engine(paper, st, seed=seed).step(3000).data.copy() for seed in (11, 12))
+    k = [c.name for c in Engine(paper, st, seed=11).channels].index("mesh12.force")
     assert np.array_equal(p[:, k], q[:, k]) and not np.array_equal(p, q)
 
 

@@ -17,16 +17,16 @@ from gear_rig.errors import ConfigError
 from gear_rig.model.assembly import assemble
 from gear_rig.model.config_load import load_config
 from gear_rig.model.housing import rigid_housing
-from gear_rig.resources import default_config_path
+from gear_rig.resources import PAPER_RIG, default_config_path
 
 PAPER_TABLE3_HZ = np.array([808.33, 1345.6, 1468.0])
 
 
 @pytest.fixture(scope="module")
 def model():
-    """The default rig as the seed paper models it: its housing rigid (the studies do this themselves; the
+    """The paper's rig as the seed paper models it: its housing rigid (the studies do this themselves; the
     calibration checks below call modal_analysis directly). test_housing_studies.py checks the equivalence."""
-    return assemble(rigid_housing(load_config(default_config_path())))
+    return assemble(rigid_housing(load_config(default_config_path(PAPER_RIG))))
 
 
 def test_calibration_within_five_percent_of_paper(model):

@@ -130,7 +130,8 @@ class Engine:
                                                  self.shaft_names) if self._emitting else None)
         self.bearing_defects = None          # BearingDefectSet of the faults' localized bearing defects
         self.friction = (MeshFriction(model, self.contact.tables, st.sample_rate_hz, seed)   # the teeth's friction
-                         if st.mesh_friction and any(t.model == 1 for t in self.contact.tables) else None)
+                         if st.mesh_friction and any(t.model == 1 and t.mesh < len(model.train.meshes)
+                                                     for t in self.contact.tables) else None)
         self._friction_meshes: tuple[int, ...] = self.friction.meshes if self.friction is not None else ()
         self._load_key = None
         self._load_interval = -1

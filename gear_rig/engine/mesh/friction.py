@@ -17,7 +17,8 @@ broadband random excitation of the mesh that changes from run to run.
 Assumptions: the normal load is the quasi-static one of the commanded load torque, shared between the slices by
 their stiffness (one-way coupling: the dynamic tooth force does not modulate the friction); the healthy pair's
 shape for every pair (a damaged tooth's friction is the healthy one's); the drive flank (a torque reversal to the
-coast flank keeps the drive flank's geometry). Random numbers in chunks: any cut of a run into blocks gives the
+coast flank keeps the drive flank's geometry); parallel meshes only (a planetary stage's sun-planet and ring-planet
+meshes are frictionless). Random numbers in chunks: any cut of a run into blocks gives the
 same samples (the filter state is carried).
 """
 
@@ -65,13 +66,13 @@ class MeshFriction:
         from gear_rig.model.gears.friction import friction_shape
         from gear_rig.model.gears.pair import material_of, mesh_phase, pair_of
         exc = mesh_excitations(model)
-        self.meshes = tuple(t.mesh for t in tables if t.model == 1)
+        n_par = len(model.train.meshes)     # a planetary stage's meshes (after the parallel ones) have no friction
+        rubbing = [(j, t) for j, t in enumerate(tables) if t.model == 1 and t.mesh < n_par]
+        self.meshes = tuple(t.mesh for _, t in rubbing)
         self.column_of = {k: j for j, k in enumerate(self.meshes)}       # the meshes' order in `theta`
-        self._theta_col = [j for j, t in enumerate(tables) if t.model == 1]
+        self._theta_col = [j for j, _ in rubbing]
         self._shape, self._f0, self._sigma = [], [], []
-        for t in tables:
-            if t.model != 1:
-                continue
+        for _, t in rubbing:
             mesh = model.train.meshes[t.mesh]
             gi = model.config.gear(mesh.driving_gear)
             shape = friction_shape(pair_of(model.config, gi.name, mesh.driven_gear), t.points_per_pitch,
