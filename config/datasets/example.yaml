@@ -6,7 +6,7 @@
 # Each instance seed is another physical gearbox (its own ISO 1328 class-5 tooth errors); faults are sized physically:
 # crack depth as a fraction of the root thickness, chips in mm of profile lost (docs/datasets.md).
 name: example
-rigs: [builtin]                 # the installed three-shaft rig (config/three_shaft_rig.yaml)
+rigs: [builtin]                 # the installed CM gearbox (config/cm_rig.yaml)
 duration_s: 3.0
 sample_rate_hz: 10000.0
 channels: [tacho, shaft1.speed, acc_b1a.x, acc_b2a.x, acc_b3a.x]   # the housing's horizontal direction (docs/cm.md)

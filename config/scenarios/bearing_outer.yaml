@@ -2,7 +2,7 @@
 # bearing: BPFO = 4.08 x the shaft rate) from t = 1 s.
 # Expect, on the housing accelerometer acc_b1a.y after 1 s, impacts every 1 / BPFO (9.8 ms at 1500 rpm) ringing the
 # housing; the kurtogram's band and its envelope spectrum show BPFO = 102 Hz and its harmonics (docs/bearing-defects.md).
-# Use:  gear-rig simulate --scenario config/scenarios/bearing_outer.yaml --duration 4 --out brg.npz
+# Use:  gear-rig simulate --scenario config/scenarios/bearing_outer.yaml --duration 4 --out out/brg.npz
 name: bearing_outer
 events:
   - {time_s: 0.0, speed_rpm: 1500, torque_n_m: 200}

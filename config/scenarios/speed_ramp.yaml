@@ -1,6 +1,6 @@
 # Run-up of the input shaft from rest to 6000 rpm with load-torque steps, for order analysis and
 # spectrograms (mesh12 sweeps 0 -> 2300 Hz, through the first modes near 807, 1345 and 1472 Hz).
-# Use:  gear-rig simulate --scenario config/scenarios/speed_ramp.yaml --duration 5 --out ramp.mcap
+# Use:  gear-rig simulate --scenario config/scenarios/speed_ramp.yaml --duration 5 --out out/ramp.mcap
 # Times in s, speed in rpm of the input shaft (shaft1), torque in N m on the output shaft (shaft3).
 name: speed_ramp
 events:
