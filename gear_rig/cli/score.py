@@ -23,7 +23,7 @@ from gear_rig.errors import ConfigError
 EPILOG = """\
 examples:
   gear-rig score out/example                     # embedded cluster, one worker per core
-  gear-rig score out/example --scheduler tls://head:8786 --channel acc_b2a.y --window-revs 8
+  gear-rig score out/example --scheduler tls://head:8786 --channel acc_b2a.x --window-revs 8
 """
 
 
@@ -35,8 +35,8 @@ def register(sub) -> None:
     p.add_argument("dataset", metavar="DIR", help="a `gear-rig dataset` output directory")
     p.add_argument("--out", metavar="DIR", default=None, help="where to write the tables and figures (DIR/score)")
     p.add_argument("--channel", default=None,
-                   help="vibration channel for every shaft (default: the y accelerometer on each shaft's first "
-                        "bearing)")
+                   help="vibration channel for every shaft (default: the x accelerometer on each shaft's first "
+                        "bearing, else its y one)")
     p.add_argument("--window-revs", type=positive_int, default=None,
                    help="revolutions of each shaft per indicator window (default 4)")
     p.add_argument("--workers", type=positive_int, default=None,
