@@ -9,9 +9,10 @@ SKIP_S of settling; units are instances (instance seed) and their days (the Engi
    0.1 depth at 3000 rpm, 0.7 depth at 800 N m;
 3. tooth-fault severity: FM4 and TSA change (RMS of the faulty minus the healthy TSA of the same unit and seeds,
    over the healthy TSA's RMS) over each fault's size series on gear1, at 1500 rpm and two loads;
-4. healthy bearings: the non-synchronous floor of the housing accelerometer (what remains after the synchronous
-   average over the gear train's period) against the sensor's noise density, and the varying-compliance lines at
-   the ball-pass frequency Z x FTF of b1a in it;
+4. healthy bearings: the broadband floor of the housing accelerometer (the median of its PSD per band) against the
+   sensor's noise density, with and without the bearings' emission and the teeth's friction, and the
+   varying-compliance lines at the ball-pass frequency Z x FTF of b1a (their height with the emission over
+   without; the gear train's lines around them are the same in both runs);
 5. bearing-defect difficulty: the four kinds at one size on b1a, by the envelope method after cepstral
    pre-whitening (kurtogram band of the whitened signal; the fault line's height over the envelope spectrum's
    median, faulty over healthy in the same band), over run seeds;
@@ -57,9 +58,9 @@ class Bench:
         self.model = assemble(load_config(rig))
 
     def run(self, rpm: float, torque: float, seconds: float, faults=None, instance: int = 0, seed: int = 0,
-            channels=("acc_b1a.x",)) -> dict:
+            channels=("acc_b1a.x",), **settings) -> dict:
         st = EngineSettings(sample_rate_hz=FS, initial_speed_rad_s=rpm * RPM, initial_torque_n_m=torque,
-                            instance_seed=instance)
+                            instance_seed=instance, **settings)
         eng = Engine(self.model, st, seed=seed)
         if faults:
             eng.set_faults(faults)
@@ -157,37 +158,40 @@ def severity(b: Bench, quick: bool) -> None:
 
 
 # -- 4 ---------------------------------------------------------------------------------------------------------------
-def _nonsync(b: Bench, x: np.ndarray, rpm: float) -> np.ndarray:
-    """x minus its synchronous average over the gear train's period (whole samples at a constant speed; else the
-    angle-domain average over the slowest shaft's revolutions, resampled back)."""
-    ratios = [abs(r) for r in b.model.train.speed_ratio.values()]
-    f_train = rpm / 60 * min(ratios)
-    period = FS / f_train
-    if abs(period - round(period)) < 1e-6 and round(period) * 4 < x.size:
-        return cm.synchronous_residual(x, int(round(period)))
-    raise ValueError("the train's period is not a whole number of samples: choose another speed")
+BANDS_HZ = ((200, 1000), (1000, 3000), (3000, 6000), (6000, 8000))
+
+
+def _floor(x: np.ndarray) -> list[float]:
+    """The broadband floor of x in BANDS_HZ: the square root of the median of its Welch PSD (the median steps over
+    the gear lines and their sidebands), in units of the sensor's noise density."""
+    f, p = signal.welch(x, FS, nperseg=8192)
+    return [float(np.sqrt(np.median(p[(f > lo) & (f < hi)]))) / SENSOR_NOISE for lo, hi in BANDS_HZ]
+
+
+def _line_heights(x: np.ndarray, f0: float) -> np.ndarray:
+    """The amplitude spectrum's largest value within the ball-pass lines' slip band at f0 x 1..3 (the balls slip:
+    the lines sit at or a little below Z x FTF)."""
+    fa, a = cm.amplitude_spectrum(x, FS)
+    return np.array([a[(fa > h * f0 * 0.985) & (fa < h * f0 * 1.002)].max() for h in (1, 2, 3)])
 
 
 def healthy_bearings(b: Bench, quick: bool) -> None:
+    """The same healthy run (unit, day, speed variation) with and without the bearings' emission and the teeth's
+    friction: the broadband floor they add over the sensor's noise, and the ball-pass lines of b1a."""
     rpm, torque = 3000.0, 800.0
-    rec = b.run(rpm, torque, 2.0 if quick else 4.0, channels=("acc_b1a.x", "acc_b1a.y"))
+    seconds = 2.0 if quick else 4.0
+    chans = ("acc_b1a.x", "acc_b1a.y")
+    full = b.run(rpm, torque, seconds, channels=chans)
+    ideal = b.run(rpm, torque, seconds, channels=chans, bearing_emission=False, mesh_friction=False)
     g = b.model.config.bearings[0].rolling_elements
     bpfo = defect_frequencies(g).bpfo * rpm / 60
-    for ch in ("acc_b1a.x", "acc_b1a.y"):
-        res = _nonsync(b, rec[ch], rpm)
-        f, p = signal.welch(res, FS, nperseg=8192)
-        bands = [(200, 1000), (1000, 3000), (3000, 6000), (6000, 8000)]
-        floor = [float(np.sqrt(np.median(p[(f > lo) & (f < hi)]))) / SENSOR_NOISE for lo, hi in bands]
-        fa, a = cm.amplitude_spectrum(res, FS)
-        lines = []
-        for h in (1, 2, 3):
-            near = (fa > h * bpfo * 0.985) & (fa < h * bpfo * 1.002)
-            ref = (fa > h * bpfo * 0.9) & (fa < h * bpfo * 1.1) & ~near
-            lines.append(float(a[near].max() / np.median(a[ref])))
-        print(f"4. healthy bearings, {ch} at {rpm:.0f} rpm, {torque:.0f} N m: non-synchronous floor / sensor noise "
-              f"in {', '.join(f'{lo}-{hi} Hz' for lo, hi in bands)}: {' / '.join(f'{x:.2f}' for x in floor)}; "
-              f"b1a's ball pass (BPFO {bpfo:.1f} Hz) x1..3 stand {' / '.join(f'{x:.1f}' for x in lines)} x above "
-              f"the spectrum's median around them")
+    for ch in chans:
+        on, off = _floor(full[ch]), _floor(ideal[ch])
+        print(f"4. healthy bearings, {ch} at {rpm:.0f} rpm, {torque:.0f} N m: broadband floor / sensor noise in "
+              f"{', '.join(f'{lo}-{hi} Hz' for lo, hi in BANDS_HZ)}: {' / '.join(f'{x:.2f}' for x in on)} "
+              f"(without emission and friction {' / '.join(f'{x:.2f}' for x in off)}); b1a's ball pass (BPFO "
+              f"{bpfo:.1f} Hz) x1..3 with the emission / without: "
+              f"{' / '.join(f'{x:.1f}' for x in _line_heights(full[ch], bpfo) / _line_heights(ideal[ch], bpfo))}")
 
 
 # -- 5 ---------------------------------------------------------------------------------------------------------------
@@ -255,10 +259,10 @@ def one_x(b: Bench, quick: bool) -> None:
     vel, orbit = [], []
     for ch in ("acc_b1a.x", "acc_b1a.y"):
         f, a = cm.amplitude_spectrum(rec[ch], FS)
-        vel.append(float(a[np.argmin(np.abs(f - f1))] / (2 * math.pi * f1)) * 1e3 / math.sqrt(2))
+        vel.append(float(a[np.abs(f - f1) <= 0.02 * f1].max() / (2 * math.pi * f1)) * 1e3 / math.sqrt(2))
     for ch in ("prox_b1a.x", "prox_b1a.y"):
         f, a = cm.amplitude_spectrum(rec[ch], FS)
-        orbit.append(float(a[np.argmin(np.abs(f - f1))]) * 1e6)
+        orbit.append(float(a[np.abs(f - f1) <= 0.02 * f1].max()) * 1e6)   # the drive's speed varies: +-2 %
     print(f"7. 1x at 3000 rpm, 800 N m: housing velocity at b1a {vel[0]:.3f} / {vel[1]:.3f} mm/s RMS (x / y; "
           f"issue: 0.3-3), probe orbit at b1a {orbit[0]:.4f} / {orbit[1]:.4f} um (0-peak, x / y; issue: um-level)")
 
