@@ -2,11 +2,13 @@
 for the README and docs/planetary.md (docs/img/planetary_spectrum.png).
 
 config/planetary_rig.yaml at 1500 rpm and 4 kN m at the output, 20 kHz, the accelerometer on the casing over the
-ring (acc_ring_top, radial: y), 8 s (0.125 Hz lines), perfect teeth (tooth_errors off: at this light load, 2 um of
-mesh deflection, the example's ISO class 6 errors have lines of their own at the sun's rate that hide a chip; the
-script prints that case too). Top: around the mesh frequency f_m, with the planet-pass sidebands f_m + 3k f_c marked
-(the planets mesh in phase: the orders a multiple of N = 3 carry them in a symmetric gearbox, McFadden & Smith 1985,
-Inalpolat & Kahraman 2009; the example's casing and floating sun are not symmetric, so the others are there too);
+ring (acc_ring_top, radial: y), 8 s (0.125 Hz lines), the ideal machine: perfect teeth, no variability, no bearing
+emission, no tooth friction (at this light load, 2 um of mesh deflection, the example's ISO class 6 errors have lines
+of their own at the sun's rate, and the day's speed variation and the bearings' floor cover the rest: together they
+hide a chip; the script prints that case too). Top: around the mesh frequency f_m, with the planet-pass sidebands
+f_m + 3k f_c marked (the planets mesh in phase: the orders a multiple of N = 3 carry them in a symmetric gearbox,
+McFadden & Smith 1985, Inalpolat & Kahraman 2009; the example's casing and floating sun are not symmetric, so the
+others are there too);
 bottom: the same with a 3 mm chip across sun tooth 4 from t = 0, whose lines sit at f_m + j f_sf (+ k f_c),
 f_sf = N f_m / Z_s (Feng & Zuo 2012). Prints the lines at f_m + k f_c (k = -6..6) and at f_m + j f_sf.
 Run: .venv/bin/python scripts/plot_planetary_spectrum.py [--out docs/img] [--seconds 8]
@@ -35,9 +37,13 @@ SUN_FAULT = {"tooth_defects": [{"gear": "stage1.sun", "tooth": 4, "kind": "chip"
                                  "width_fraction": 1.0}]}
 
 
-def ring_signal(model, seconds: float, faults=None, tooth_errors: bool = False) -> np.ndarray:
+def ring_signal(model, seconds: float, faults=None, real: bool = False) -> np.ndarray:
+    """The ring sensor after 0.5 s. real=False: the ideal machine (perfect teeth, no variability, no bearing
+    emission, no tooth friction), where the fault's own lines show; real=True: the engine's defaults (ISO class 6
+    teeth, the unit's and the day's draws, emission, friction), the same run seed for the healthy and faulty run."""
     eng = Engine(model, EngineSettings(sample_rate_hz=FS, initial_speed_rad_s=1500 * RPM, initial_torque_n_m=4000.0,
-                                       instance_seed=0, tooth_errors=tooth_errors), seed=0)
+                                       instance_seed=0, tooth_errors=real, variability=real, bearing_emission=real,
+                                       mesh_friction=real), seed=0)
     if faults:
         eng.set_faults(faults)
     names = [c.name for c in eng.channels]
@@ -75,8 +81,9 @@ def main() -> None:
     print("j (f_m + j f_sf):  " + " ".join(f"{j:7d}" for j in (-2, -1, 1, 2)))
     print("healthy [m/s^2]:   " + " ".join(f"{line(fh, ah, fm + j * fsf):7.4f}" for j in (-2, -1, 1, 2)))
     print("sun fault [m/s^2]: " + " ".join(f"{line(ff, af, fm + j * fsf):7.4f}" for j in (-2, -1, 1, 2)))
-    eh, ef = (spectrum(ring_signal(model, args.seconds, faults, tooth_errors=True)) for faults in (None, SUN_FAULT))
-    print("with ISO class 6 tooth errors, f_m + j f_sf, fault / healthy: " + " ".join(
+    eh, ef = (spectrum(ring_signal(model, args.seconds, faults, real=True)) for faults in (None, SUN_FAULT))
+    print("the real machine (tooth errors, variability, emission, friction), f_m + j f_sf, fault / healthy: "
+          + " ".join(
         f"{line(*ef, fm + j * fsf) / line(*eh, fm + j * fsf):.2f}" for j in (-2, -1, 1, 2)))
 
     fig, axes = plt.subplots(2, 1, figsize=(10, 6.2), sharex=True, sharey=True)
@@ -103,8 +110,8 @@ def main() -> None:
     axes[0].set_ylim(1e-4, None)
     axes[1].set_xlabel(f"frequency [Hz]   (f_m = {fm:.1f} Hz solid; planet-pass sidebands f_m + 3k f_c blue, "
                        f"f_c = {fc:.3f} Hz; f_m +- f_sf red dashed, f_sf = {fsf:.2f} Hz)")
-    fig.suptitle("config/planetary_rig.yaml, 1500 rpm, 4 kN m, perfect teeth: the casing over the ring, 8 s at 20 kHz",
-                 fontsize=11)
+    fig.suptitle("config/planetary_rig.yaml, 1500 rpm, 4 kN m, the ideal machine: the casing over the ring, "
+                 "8 s at 20 kHz", fontsize=11)
     fig.tight_layout()
     out = Path(args.out) / "planetary_spectrum.png"
     fig.savefig(out, dpi=110)
