@@ -1,12 +1,13 @@
 """Real-time factor (simulated s per wall s) and CPU cost of the engine, next to the engine before issue 22 measured in
 the same run: the default rig (contact meshes, housing, 52 channels) steady at 3000 rpm and 100 N m with every channel
-and with the example dataset's 5 channels (config/datasets/example.yaml), a 2 s run-up 0 -> 6000 rpm (in a new process:
-its speed-grid systems are built during the run; and "warm", after a first run-up in the same process, as a fleet
-worker runs it), config/motor_rig.yaml (speed loop, ripple, two encoders) and config/cm_rig.yaml (the runs' built-in
-rig since issue 21: motor drive, hunting teeth, a unit's variability; its RTF against the paper rig's is printed),
-config/planetary_rig.yaml (issue 23: 3 planets, 7 coupled contact meshes, the ring sensor's transfer path) at its
-rated point, 1500 rpm and 4 kN m (no baseline: the engine before issue 22 had no stage meshes), plus the cold start
-to the first block.
+and with the example dataset's 5 channels (config/datasets/example.yaml), both again as the "ideal machine" (issue
+21's variability, healthy-bearing emission and tooth friction off: the baseline's physics), a 2 s run-up 0 -> 6000 rpm
+(in a new process: its speed-grid systems are built during the run; and "warm", after a first run-up in the same
+process, as a fleet worker runs it), config/motor_rig.yaml (speed loop, ripple, two encoders) and config/cm_rig.yaml
+(the runs' built-in rig since issue 21: motor drive, hunting teeth, a unit's variability; its RTF against the paper
+rig's is printed), config/planetary_rig.yaml (issue 23: 3 planets, 7 coupled contact meshes, the ring sensor's
+transfer path) at its rated point, 1500 rpm and 4 kN m (no baseline: the engine before issue 22 had no stage meshes),
+plus the cold start to the first block.
 
 Every case runs in its own process (a new process per repetition, best of --repeat), alternating between this tree
 and the baseline, a `git archive` of --baseline (default 209ac03, the commit before issue 22; "" = none) into a
@@ -32,6 +33,9 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 FIVE = ["tacho", "shaft1.speed", "acc_b1a.x", "acc_b2a.x", "acc_b3a.x"]
+# the physics of the baseline: the engine's realistic-machine switches of issue 21 off (a unit's day-to-day
+# variability, healthy-bearing emission, tooth friction), so that "x RTF" compares like with like
+IDEAL = {"variability": False, "bearing_emission": False, "mesh_friction": False}
 
 CASE = r'''
 import json, math, sys, time
@@ -45,6 +49,9 @@ model = assemble(load_config(cfg["rig"]))
 kw = {}
 if cfg["channels"] is not None and "channels" in EngineSettings.__dataclass_fields__:
     kw["channels"] = tuple(cfg["channels"])
+for key, value in cfg.get("settings", {}).items():     # switches the baseline may not have (it had none of them on)
+    if key in EngineSettings.__dataclass_fields__:
+        kw[key] = value
 fs, sim = cfg["fs"], cfg["seconds"]
 
 import threading
@@ -176,6 +183,8 @@ def main() -> None:
             fs = 1e3 * rate
             cases = [("default rig, all channels", default, False, None, False),
                      ("default rig, 5 channels", default, False, FIVE, False),
+                     ("ideal machine, all channels", default, False, None, IDEAL),
+                     ("ideal machine, 5 channels", default, False, FIVE, IDEAL),
                      ("0-6000 rpm, new process", default, True, None, False),
                      ("0-6000 rpm, warm", default, True, None, True),
                      ("motor rig, all channels", motor, False, None, False),
@@ -183,14 +192,16 @@ def main() -> None:
                      ("planetary, 3 planets", planetary, False, None, False)]
             steady = {}
             for label, rig, ramp, channels, warm in cases:
+                settings = warm if isinstance(warm, dict) else {}
+                warm = warm is True
                 cfg = {"rig": rig, "fs": fs, "seconds": args.seconds, "ramp": ramp, "channels": channels,
-                       "cold_start": False, "warm": warm, "stages": False}
+                       "cold_start": False, "warm": warm, "stages": False, "settings": settings}
                 if rig == planetary:
                     cfg.update(rpm=1500.0, torque=4000.0)
                 new = best(REPO, cfg, args.repeat)
-                old = (best(base, cfg, args.repeat) if base is not None and not warm and rig != planetary
+                old = (best(base, cfg, args.repeat) if base is not None and not warm and rig not in (cm, planetary)
                        else None)
-                if not ramp and channels is None:
+                if not ramp and channels is None and not settings:
                     steady.setdefault(rig, new)
                 cols = (f"{old['rtf']:9.1f} {old['cpu_ms']:9.1f} {new['rtf'] / old['rtf']:6.2f} "
                         f"{old['cpu_ms'] / new['cpu_ms']:6.2f}") if old else f"{'':9} {'':9} {'':6} {'':6}"

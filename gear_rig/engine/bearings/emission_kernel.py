@@ -6,8 +6,10 @@ Python loops with the same arithmetic without it.
 The element sum (the deterministic force and the roughness force's covariance) is evaluated exactly at anchor
 samples, every M-th sample of the run (absolute index k = 0 mod M; M = E_STRIDE, from the sample rate so that the
 anchors come at about ANCHOR_RATE_HZ of emission.py), at the shaft angle the anchor M samples later will have at the
-present speed, and interpolated linearly between consecutive anchors; the roughness is drawn every sample. So any cut
-of a run into blocks gives the same samples, and above ~25 kHz the cost does not grow with the sample rate.
+present speed, and interpolated linearly between consecutive anchors; the roughness is drawn every sample, through
+filters whose coefficients follow the surface speed at the anchors (the speed changes little over M samples, and
+three exponentials per sample and bearing were a fifth of the emission's cost once the drive's speed varies). So any
+cut of a run into blocks gives the same samples, and above ~25 kHz the cost does not grow with the sample rate.
 """
 
 from __future__ import annotations
@@ -20,10 +22,12 @@ from gear_rig.engine.base.jit import njit
 (E_Z, E_FTF, E_KN, E_EXP, E_CLEAR, E_DELTA, E_COS_L, E_SIN_L, E_FREF_X, E_FREF_Y, E_SIGMA, E_CORR, E_CONTACT,
  E_SURFACE, E_FS, E_COS_A, E_WMAX, E_STRIDE) = range(18)
 N_PARAMS = 18
-# carried state: the last angle and the cage angle at it, the roughness filters, the sample index, and the two
-# anchors' values (force x, y; covariance xx, xy, yy) at the previous and the next anchor
-(ES_ANGLE, ES_CAGE, ES_XI1X, ES_XI1Y, ES_XI2X, ES_XI2Y, ES_INDEX, ES_A0, ES_A1) = (0, 1, 2, 3, 4, 5, 6, 7, 12)
-N_ESTATE = 17
+# carried state: the last angle and the cage angle at it, the roughness filters, the sample index, the two
+# anchors' values (force x, y; covariance xx, xy, yy) at the previous and the next anchor, and the roughness
+# filters' coefficients (r1, g1, r2) set at the last anchor
+(ES_ANGLE, ES_CAGE, ES_XI1X, ES_XI1Y, ES_XI2X, ES_XI2Y, ES_INDEX, ES_A0, ES_A1, ES_R1, ES_G1, ES_R2) = (
+    0, 1, 2, 3, 4, 5, 6, 7, 12, 17, 18, 19)
+N_ESTATE = 20
 
 
 @njit(refcount=False)
@@ -134,8 +138,9 @@ def emission_scan(angle, speed, p, cz, sz, outer, inner, element, noise, state, 
     xi2y = state[ES_XI2Y]
     index = int(state[ES_INDEX])
     two_pi = 2.0 * math.pi
-    v_last = -1.0
-    r1 = g1 = r2 = 0.0
+    r1 = state[ES_R1]
+    g1 = state[ES_G1]
+    r2 = state[ES_R2]
     for k in range(n):
         a = angle[k]
         d = a - last
@@ -157,6 +162,12 @@ def emission_scan(angle, speed, p, cz, sz, outer, inner, element, noise, state, 
                 element_sum(p, cage, a, cz, sz, outer, inner, element, work)
                 for i in range(5):
                     state[ES_A0 + i] = work[i]
+            # roughness: an exponential-correlation profile (correlation length corr) rolled over at the contacts'
+            # surface speed v, then averaged over the contact (a first-order low-pass of corner v / (4 contact))
+            v = abs(speed[k]) * surface
+            r1 = math.exp(-v / (corr * fs))
+            g1 = math.sqrt(max(1.0 - r1 * r1, 0.0))
+            r2 = math.exp(-v / (4.0 * contact * fs))
         t = phase / m
         fx = state[ES_A0] + t * (state[ES_A1] - state[ES_A0])
         fy = state[ES_A0 + 1] + t * (state[ES_A1 + 1] - state[ES_A0 + 1])
@@ -164,14 +175,6 @@ def emission_scan(angle, speed, p, cz, sz, outer, inner, element, noise, state, 
         sxy = state[ES_A0 + 3] + t * (state[ES_A1 + 3] - state[ES_A0 + 3])
         syy = state[ES_A0 + 4] + t * (state[ES_A1 + 4] - state[ES_A0 + 4])
         index += 1
-        # roughness: an exponential-correlation profile (correlation length corr) rolled over at the contacts'
-        # surface speed v, then averaged over the contact (a first-order low-pass of corner v / (4 contact))
-        v = abs(speed[k]) * surface
-        if v != v_last:
-            v_last = v
-            r1 = math.exp(-v / (corr * fs))
-            g1 = math.sqrt(max(1.0 - r1 * r1, 0.0))
-            r2 = math.exp(-v / (4.0 * contact * fs))
         xi1x = r1 * xi1x + g1 * noise[k, 0]
         xi1y = r1 * xi1y + g1 * noise[k, 1]
         xi2x = r2 * xi2x + (1.0 - r2) * xi1x
@@ -188,3 +191,6 @@ def emission_scan(angle, speed, p, cz, sz, outer, inner, element, noise, state, 
     state[ES_XI2X] = xi2x
     state[ES_XI2Y] = xi2y
     state[ES_INDEX] = index
+    state[ES_R1] = r1
+    state[ES_G1] = g1
+    state[ES_R2] = r2
