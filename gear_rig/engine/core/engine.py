@@ -580,12 +580,21 @@ class Engine:
         cols = np.concatenate([base] + ([self._bearing_cols] if forced else [])
                               + ([self._friction_cols] if self.friction is not None else []))
         u = self._buffer("U", (n, len(cols)))
-        self.inputs.build_fast(speed, accel, phi, cos, sin, torque, direction, u[:, :len(base)], base)
         nb = len(self._bearing_cols) if forced else 0
-        if forced:
-            self._bearing_defect_forces(phi, speed, direction, u[:, len(base):len(base) + nb])
-        if self.friction is not None:
-            self.friction.signals(theta, speed, np.broadcast_to(torque, speed.shape), u[:, len(base) + nb:])
+        # the bearings' forces (emission, defects) on the output thread while this one builds the other inputs:
+        # they fill disjoint columns of u from the same kinematics (their kernels release the GIL)
+        pool = output_pool() if forced and self.output_thread and n > CHUNK_SAMPLES // 2 else None
+        bearings = (pool.submit(self._bearing_defect_forces, phi, speed, direction, u[:, len(base):len(base) + nb])
+                    if pool is not None else None)
+        try:
+            self.inputs.build_fast(speed, accel, phi, cos, sin, torque, direction, u[:, :len(base)], base)
+            if forced and bearings is None:
+                self._bearing_defect_forces(phi, speed, direction, u[:, len(base):len(base) + nb])
+            if self.friction is not None:
+                self.friction.signals(theta, speed, np.broadcast_to(torque, speed.shape), u[:, len(base) + nb:])
+        finally:
+            if bearings is not None:
+                bearings.result()
         if not self._started:
             self._started = True
             if self.settings.start_at_equilibrium:      # (bearing impacts are transients: not in the start state)
