@@ -123,7 +123,10 @@ def test_rosbag2_layout(recording):
         store = get_typestore(Stores.EMPTY)  # independent RIHS01 hash of the embedded schema text
         store.register(get_types_from_msg(schema.data.decode(), schema.name))
         assert channel.metadata["topic_type_hash"] == store.hash_rihs01(schema.name)
-    bag = yaml.safe_load(read_metadata(path)["rosbag2"]["serialized_metadata"])
+    text = read_metadata(path)["rosbag2"]["serialized_metadata"]
+    bag = yaml.safe_load(text)
+    # the writer's libyaml emitter gives the document PyYAML's pure-Python one gives
+    assert text == yaml.dump(bag, Dumper=yaml.SafeDumper, sort_keys=False, default_flow_style=False)
     assert bag["version"] == 9 and bag["storage_identifier"] == "mcap"
     assert bag["message_count"] == sum(summary.statistics.channel_message_counts.values())
     assert summary.chunk_indexes and all(c.compression == "zstd" for c in summary.chunk_indexes)

@@ -115,7 +115,12 @@ def split_bag_metadata(parts: list[tuple[str, BagStats]], *, ros_distro: str = "
     return info
 
 
+# libyaml's emitter when PyYAML has it (the metadata of a short fleet run took 19 ms in the pure-Python one); the
+# same document either way (test/test_recording.py)
+_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+
 def serialized_metadata(stats: BagStats, file_name: str) -> str:
     """YAML text for the ``rosbag2`` MCAP metadata record's ``serialized_metadata`` key."""
-    return yaml.safe_dump(bag_metadata(stats, file_name), sort_keys=False, default_flow_style=False)
+    return yaml.dump(bag_metadata(stats, file_name), Dumper=_DUMPER, sort_keys=False, default_flow_style=False)
 

@@ -161,7 +161,8 @@ class Engine:
                                         self._defect_bearings, self._couplings, self._friction_meshes,
                                         self._corrected_bearings)
         lay = self.reduced.layout
-        self.bearing_loads = (BearingLoads(model, self.reduced.B[:, lay.slices["torque"].start], self._defect_bearings)
+        self.bearing_loads = (shared.bearing_loads(self.reduced, self._defect_bearings, lambda: BearingLoads(
+            model, self.reduced.B[:, lay.slices["torque"].start], self._defect_bearings))
                               if self._defect_bearings else None)
         self._load_key = None
         self._load_interval = -1

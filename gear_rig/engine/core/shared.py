@@ -14,6 +14,9 @@ with it) in bounded least-recently-used tables:
   start state  key: the system, the first sample's inputs, faults, mesh switches, the unit and its day
                (gear_rig/engine/core/start_state.py)
   worn model   key: the bearing-stiffness losses
+  variant      key: what derives it (the unit's bearing stiffness factors: gear_rig/engine/core/unit.py), so that
+               the runs of one unit on one day share one model and with it every table above
+  bearing loads key: the reduction, the force bearings (the load zones' static solve, engine/bearings/loads.py)
 
 The model must not change after its first engine (gear_rig's models are frozen dataclasses with read-only arrays).
 """
@@ -31,6 +34,7 @@ MAX_REDUCTIONS = 8
 MAX_SYSTEMS = 64
 MAX_STARTS = 256
 MAX_WORN = 16
+MAX_VARIANTS = 16
 
 _LOCK = threading.RLock()
 _BY_MODEL: dict[int, tuple[weakref.ref, dict]] = {}
@@ -65,7 +69,8 @@ def tables(model) -> dict:
         if entry is not None and entry[0]() is model:
             return entry[1]
         t = {"reduction": _Lru(MAX_REDUCTIONS), "system": _Lru(MAX_SYSTEMS), "start": _Lru(MAX_STARTS),
-             "worn": _Lru(MAX_WORN), "spacing": _Lru(MAX_REDUCTIONS)}
+             "worn": _Lru(MAX_WORN), "spacing": _Lru(MAX_REDUCTIONS), "variant": _Lru(MAX_VARIANTS),
+             "loads": _Lru(MAX_REDUCTIONS)}
         _BY_MODEL[id(model)] = (weakref.ref(model), t)
         weakref.finalize(model, _BY_MODEL.pop, id(model), None)
         return t
@@ -112,6 +117,16 @@ def worn_model(base_model, faults):
     from gear_rig.engine.bearings.wear import with_bearing_loss
     key = repr(sorted((x.bearing, float(x.fraction)) for x in faults.bearing_stiffness_loss))
     return tables(base_model)["worn"].get_or(key, lambda: with_bearing_loss(base_model, faults))
+
+
+def variant(model, key: tuple, build):
+    """build() -> a model derived from `model` (frozen, read-only arrays), shared under `key`."""
+    return tables(model)["variant"].get_or(key, build)
+
+
+def bearing_loads(reduced, defect_bearings: tuple, build):
+    """build() -> the BearingLoads of a reduction and its force bearings, shared (read-only once built)."""
+    return tables(reduced.model)["loads"].get_or((reduced, tuple(defect_bearings)), build)
 
 
 def start_state(model, key: tuple, build):

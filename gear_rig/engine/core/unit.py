@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gear_rig.engine.core import shared
 from gear_rig.model.variability import Instance, RunConditions, draw_instance, draw_run
 from gear_rig.model.variability.apply import bearing_factors, with_bearing_factors
 
@@ -36,7 +37,9 @@ class UnitDay:
         else:
             self.instance = draw_instance(cfg, dict(model.train.speed_ratio), settings.instance_seed)
             self.run = draw_run(v, seed)
-            self.model = with_bearing_factors(model, bearing_factors(cfg, self.instance, self.run))
+            factors = bearing_factors(cfg, self.instance, self.run)
+            self.model = (shared.variant(model, ("bearing factors", tuple(sorted(factors.items()))),
+                                         lambda: with_bearing_factors(model, factors)) if factors else model)
         self.varies_speed = v is not None and v.set_points is not None
         self.varies_load = self.varies_speed
         self.varies_oil = v is not None and v.oil is not None

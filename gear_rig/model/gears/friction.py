@@ -21,6 +21,7 @@ slice (no dependence on the sliding speed, which Benedict & Kelley's law would a
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -44,6 +45,7 @@ class FrictionShape:
     line_of_action_m: float
 
 
+@functools.lru_cache(maxsize=64)     # a pure function of hashable geometry: every run of a fleet asks for the same
 def friction_shape(pair: PairGeometry, points_per_pitch: int = 64, *, material: Material = STEEL,
                    n_slices: int = DEFAULT_SLICES) -> FrictionShape:
     """The friction signals of an ideal pair per unit load (module docstring) at points_per_pitch phases of a mesh
@@ -61,4 +63,6 @@ def friction_shape(pair: PairGeometry, points_per_pitch: int = 64, *, material: 
     sliding = (k * sign).sum(axis=1).reshape(q, pairs).sum(axis=1) / total
     arm = (k * sign * rho1).sum(axis=1).reshape(q, pairs).sum(axis=1) / total
     length = float(pair.roll_length_m(1, 0.0) + pair.roll_length_m(2, 0.0))
+    for a in (theta, sliding, arm):
+        a.setflags(write=False)     # shared by the cache
     return FrictionShape(theta, sliding, arm, length)

@@ -22,6 +22,7 @@ as the forward orbit (e cos(phi + beta), e sin(phi + beta)).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -98,7 +99,15 @@ def draw_runout(spec, rng: np.random.Generator) -> TrackRunout:
 
 
 def draw_instance(config, speed_ratio: dict, instance_seed: int) -> Instance:
-    """The instance `instance_seed` of the rig `config` (its `variability` section; speed_ratio: each shaft's)."""
+    """The instance `instance_seed` of the rig `config` (its `variability` section; speed_ratio: each shaft's).
+    Memoised (a pure function of the frozen config; the runout's spectra took 7 ms of each fleet run): treat the
+    result as read-only."""
+    return _draw_instance(config, tuple(sorted(speed_ratio.items())), int(instance_seed))
+
+
+@functools.lru_cache(maxsize=64)
+def _draw_instance(config, speed_ratio: tuple, instance_seed: int) -> Instance:
+    speed_ratio = dict(speed_ratio)
     v = config.variability
     if v is None:
         return Instance()
