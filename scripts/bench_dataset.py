@@ -5,7 +5,8 @@ the per-run overhead of 10 ms and 3 s runs, for this tree and for the dataset co
 
 For each tree (this one, then a `git archive` of --baseline, default 209ac03: the commit before issue 22; "" = none),
 in a process of its own: the first --runs runs of the spec are generated into a fresh directory on a one-worker
-cluster (its start-up is not counted), then the same runs cut to 10 ms of simulated time. What a run costs besides
+cluster (its start-up is not counted, and its worker's first run, the spec's last, is timed apart: imports, kernels,
+the rig's model and the per-worker tables), then the same runs cut to 10 ms of simulated time. What a run costs besides
 simulating is its overhead: a 10 ms run is nearly all overhead (model, engine set-up, start state, file, checksum,
 fsync, scheduling); for the 3 s runs it is the wall time per run minus what the engine alone takes to step a warm
 engine through the same 3 s (measured in the same process, one thread, the spec's channels where the tree can
@@ -36,17 +37,22 @@ from gear_rig.dataset import expand, load_spec
 from gear_rig.dataset.cluster import local_cluster
 from gear_rig.dataset.generate import generate
 
-def generation(spec, runs, root, label):
+def generation(spec, runs, warm_runs, root, label):
+    """The runs on a new one-worker cluster whose worker first generated warm_runs (its one-off start: imports,
+    kernels, the rig's model and tables), timed apart."""
     out = Path(root) / label
     with local_cluster(1) as cluster, Client(cluster) as client:
         client.wait_for_workers(1)
         started = time.perf_counter()
-        summary = generate(spec, out, client, progress=False, runs=runs)
+        warm = generate(spec, out / "warm", client, progress=False, runs=warm_runs)
+        first_s = time.perf_counter() - started
+        started = time.perf_counter()
+        summary = generate(spec, out / "timed", client, progress=False, runs=runs)
         wall = time.perf_counter() - started
     shutil.rmtree(out, ignore_errors=True)
-    if summary.failed:
-        raise SystemExit(f"{len(summary.failed)} runs failed: {summary.failed[:3]}")
-    return {"runs": summary.done, "wall_s": wall, "per_run_s": wall / summary.done,
+    if summary.failed or warm.failed:
+        raise SystemExit(f"runs failed: {(summary.failed + warm.failed)[:3]}")
+    return {"runs": summary.done, "wall_s": wall, "per_run_s": wall / summary.done, "first_s": first_s,
             "task_s": summary.task_s / summary.done, "cpu_s": summary.task_cpu_s / summary.done}
 
 def engine_seconds(spec, run):
@@ -70,11 +76,13 @@ def engine_seconds(spec, run):
     return best
 
 spec = load_spec(cfg["spec"])
-runs = expand(spec)[:cfg["runs"]]
+every = expand(spec)
+runs, warm_runs = every[:cfg["runs"]], every[-1:]
 short_spec = dataclasses.replace(spec, duration_s=0.01)
-short = expand(short_spec)[:cfg["runs"]]
-full = generation(spec, runs, cfg["root"], "full")
-tiny = generation(short_spec, short, cfg["root"], "short")
+short_every = expand(short_spec)
+short, short_warm = short_every[:cfg["runs"]], short_every[-1:]
+full = generation(spec, runs, warm_runs, cfg["root"], "full")
+tiny = generation(short_spec, short, short_warm, cfg["root"], "short")
 print(json.dumps({"full": full, "short": tiny, "engine_s": engine_seconds(spec, runs[0]),
                   "duration_s": spec.duration_s, "fs": spec.sample_rate_hz, "channels": len(spec.channels or [])}))
 '''
@@ -126,12 +134,12 @@ def main() -> int:
     load1 = os.getloadavg()
     r0 = rows[0][1]
     print(f"runs of {r0['duration_s']:g} s at {r0['fs']:g} Hz, {r0['channels']} channels; 1 worker")
-    print("| code | runs/hour/worker | s per 3 s run (CPU) | overhead per 3 s run | s per 10 ms run (CPU) | "
-          "engine alone, 3 s |")
-    print("|---|---|---|---|---|---|")
+    print("| code | worker's first run s | runs/hour/worker | s per 3 s run (CPU) | overhead per 3 s run | "
+          "s per 10 ms run (CPU) | engine alone, 3 s |")
+    print("|---|---|---|---|---|---|---|")
     for label, r in rows:
         f, s = r["full"], r["short"]
-        print(f"| {label} | {3600 / f['per_run_s']:.0f} | {f['per_run_s']:.3f} ({f['cpu_s']:.3f}) | "
+        print(f"| {label} | {f['first_s']:.2f} | {3600 / f['per_run_s']:.0f} | {f['per_run_s']:.3f} ({f['cpu_s']:.3f}) | "
               f"{f['per_run_s'] - r['engine_s']:.3f} | {s['per_run_s']:.3f} ({s['cpu_s']:.3f}) | {r['engine_s']:.3f} |")
     if len(rows) == 2:
         a, b = rows[0][1], rows[1][1]
