@@ -139,8 +139,9 @@ def main() -> int:
     print("|---|---|---|---|---|---|---|")
     for label, r in rows:
         f, s = r["full"], r["short"]
-        print(f"| {label} | {f['first_s']:.2f} | {3600 / f['per_run_s']:.0f} | {f['per_run_s']:.3f} ({f['cpu_s']:.3f}) | "
-              f"{f['per_run_s'] - r['engine_s']:.3f} | {s['per_run_s']:.3f} ({s['cpu_s']:.3f}) | {r['engine_s']:.3f} |")
+        print(f"| {label} | {f['first_s']:.2f} | {3600 / f['per_run_s']:.0f} | "
+              f"{f['per_run_s']:.3f} ({f['cpu_s']:.3f}) | {f['per_run_s'] - r['engine_s']:.3f} | "
+              f"{s['per_run_s']:.3f} ({s['cpu_s']:.3f}) | {r['engine_s']:.3f} |")
     if len(rows) == 2:
         a, b = rows[0][1], rows[1][1]
         print(f"runs/hour/worker: {b['full']['per_run_s'] / a['full']['per_run_s']:.2f} x the baseline; per-run "

@@ -10,7 +10,11 @@
   columns     the block's columns that are not product rows: kinematics, drive torque, encoders
   shared      what the engines of one model share in a process: reductions, systems, start states
   pipeline    the second thread that computes a chunk's outputs while the next chunk is scanned
-  engine      `Engine`: set-up, stepping, commands, faults (the one public entry point, gear_rig.engine.Engine)
+  unit        the unit and its day: the instance's variability applied to the model and the run
+  start_state the periodic steady state a run starts from
+  engine      `Engine`: set-up, stepping, commands, faults (the one public entry point, gear_rig.engine.Engine);
+              output_stage and bearing_forces hold two parts of the class (a chunk's outputs, a block's bearing
+              forces)
 
 May import every room below it (base, faults, mesh, bearings, drive, sensors) and gear_rig.model. Must not import:
 gear_rig.analysis is allowed but nothing above the engine (recording, ROS, CLI). Nothing in the other rooms imports

@@ -1,5 +1,6 @@
 """The real-time time-domain engine: drive kinematics -> inputs -> reduced discrete dynamics (per-sample kernel with
-the mesh-contact feedback) -> outputs (one BLAS product) -> sensors -> blocks.
+the mesh-contact feedback) -> outputs (one BLAS product) -> sensors -> blocks. The output stage and the bearings'
+forces are parts of the class in modules of their own (gear_rig/engine/core/output_stage.py, bearing_forces.py).
 
 Linear structural model about the rigid-body rotation (the torsional rigid mode is not an elastic state): prescribed
 by the command for `drive.kind: ideal` (gear_rig/engine/drive/ideal.py), integrated under the speed loop for
@@ -21,11 +22,13 @@ from gear_rig.engine.base.types import Block, EngineSettings, default_sensors
 from gear_rig.engine.bearings.emission import BearingEmission
 from gear_rig.engine.bearings.loads import BearingLoads
 from gear_rig.engine.core import kernels, shared
+from gear_rig.engine.core.bearing_forces import BearingForceStage
 from gear_rig.engine.core.columns import drive_columns, kinematic_columns
 from gear_rig.engine.core.inputs import InputBuilder
+from gear_rig.engine.core.output_stage import OutputStage
 from gear_rig.engine.core.outputs import build_outputs
 from gear_rig.engine.core.pipeline import output_pool
-from gear_rig.engine.core.products import ProductPlan, make_plan, product_parts, run_products
+from gear_rig.engine.core.products import ProductPlan, make_plan, product_parts
 from gear_rig.engine.core.reduction import relayout_inputs, rigid_inertia_kg_m2
 from gear_rig.engine.core.scan import numpy_scan
 from gear_rig.engine.core.schedule import SystemCache, auto_spacing_rad_s
@@ -41,10 +44,9 @@ from gear_rig.engine.sensors.chain import SensorChain
 from gear_rig.errors import ConfigError
 
 CHUNK_SAMPLES = 512     # samples per kernel call and output product (keeps the work arrays in cache)
-LOAD_ZONE_SAMPLES = 512     # the bearing defects' load zone follows the commanded load at these sample indices
 
 
-class Engine:
+class Engine(OutputStage, BearingForceStage):
     """See docs/engine.md ("Engine API"). Speeds in rad/s (input shaft, signed), torque in N m, time in s."""
 
     def __init__(self, model, settings: EngineSettings | None = None, seed: int = 0):
@@ -338,14 +340,6 @@ class Engine:
         u[self._fb_cols] = dF
         return u
 
-    def _buffer(self, name: str, shape: tuple[int, int], dtype=np.float64) -> np.ndarray:
-        """A reused C-contiguous work array of at least `shape` (rows may be more: sliced to shape)."""
-        buf = self._bufs.get(name)
-        size = shape[0] * shape[1]
-        if buf is None or buf.size < size or buf.dtype != dtype:
-            buf = self._bufs[name] = np.empty(max(size, 1), dtype=dtype)
-        return buf[:size].reshape(shape)
-
     def _map_pending(self, u_active: np.ndarray, cols: np.ndarray) -> None:
         """Carry the state across a model change (bearing fault) at this sample (the feedback input of the last
         sample stands in for this one's, which is not known yet)."""
@@ -451,94 +445,6 @@ class Engine:
                 if done:
                     for f in pending:
                         f.result()
-
-    def _transfer_rows(self, X, F, parts, Y, pos: int, end: int, slot: int) -> None:
-        """The ring sensors' transfer path works on the layout's rows (it reads the stage meshes' forces and the ring
-        sensors' rows, and turns them with the carrier): every published row's product into a full-width buffer, the
-        path applied there, and the kept ideal and sensor columns of Y taken from it."""
-        sel, plan = self.selection, self._plan
-        Yf = self._buffer(f"YF{slot}", (end - pos, self._full_plan.width))
-        run_products(X, parts["full"], Yf)
-        if F is not None:
-            Yf[:, self._mesh_force_rows] = F
-        self.transfer.apply(Yf, self._block_phi[pos:end], self._block_load[pos:end])
-        Y[:, plan.ideal_y] = Yf[:, sel.ideal_rows]
-        if len(sel.sensor_rows):
-            Y[:, plan.sensor_y0:plan.sensor_y0 + len(sel.sensor_rows)] = Yf[:, self.n_ideal + sel.sensor_rows]
-
-    def _light_outputs(self) -> bool:
-        """Whether a chunk's outputs leave the output thread room for the next chunks' input products (at most eight
-        product rows and eight sensor channels)."""
-        return len(self._plan.rows) <= 8 and self.chain.n <= 8
-
-    def _chunk_buffers(self, slot: int, wslot: int, n: int, nz2: int, na: int, nmc: int) -> tuple:
-        """The work arrays of a chunk of n samples (X [n, nz2 + na + nmc] and its input and feedback column views,
-        W [n, nz2], Pobs [n, 2 nmc], dF, F [n, nmc]), the same views for the same chunk shape. A chunk's X and F are
-        read by the output thread (two sets, `slot`), W and Pobs may be computed two chunks ahead (three, `wslot`)."""
-        key = (slot, wslot, n, nz2, na, nmc)
-        views = self._views.get(key)
-        if views is None:
-            if len(self._views) > 96:
-                self._views.clear()
-            X = self._buffer(f"X{slot}", (n, nz2 + na + nmc))
-            views = self._views[key] = (X, X[:, nz2:nz2 + na], X[:, nz2 + na:], self._buffer(f"W{wslot}", (n, nz2)),
-                                        self._buffer(f"P{wslot}", (n, 2 * nmc)), self._buffer("dF", (n, nmc)),
-                                        self._buffer(f"F{slot}", (n, nmc)))
-        return views
-
-    def _outputs(self, X: np.ndarray, F: np.ndarray | None, parts: dict, data: np.ndarray, pos: int, end: int,
-                 slot: int) -> None:
-        """The kept outputs of one chunk from its states X (and contact forces F) into data[pos:end]: ideal
-        channels, the sensor chain, the encoders' twist rows (gear_rig/engine/core/products.py). Chunks must come in
-        order (the chain has state)."""
-        n, plan, sel = end - pos, self._plan, self.selection
-        Y = self._buffer(f"Y{slot}", (n, plan.width))
-        run_products(X, parts, Y)
-        if self.transfer is not None:       # planetary ring sensors: the planets' passing (sensors/transfer_path.py)
-            self._transfer_rows(X, F, parts, Y, pos, end, slot)
-        if self._runout_y is not None:      # the probe tracks' runout, in the gap the probes measure
-            Y[:, self._runout_y] += self._runout[pos:end][:, self._runout_kept]
-        out = data[pos:end]
-        if len(sel.ideal_cols):
-            out[:, sel.ideal_cols] = Y[:, plan.ideal_y]
-        if len(sel.force_cols):     # contact meshes: the tooth force of the contact law (zero when the teeth separate)
-            out[:, sel.force_cols] = F[:, sel.force_meshes]
-        if self.chain.n:
-            self.chain.process_rows(Y, plan.sensor_y0, out, sel.sensor_col0)
-        if len(plan.twist_y):
-            self._twist[pos:end] = Y[:, plan.twist_y]
-
-    def _bearing_defect_forces(self, phi: np.ndarray, speed: np.ndarray, direction: np.ndarray,
-                               out: np.ndarray) -> None:
-        """The bearings' forces of this block into out[n, 2 x force bearings] (on the shaft; the input matrix puts
-        the reaction on the housing): the healthy bearings' emission plus the localized defects' impacts. The load
-        zone follows the static load of the commanded load torque (gear_rig/engine/bearings/loads.py), updated at
-        fixed sample indices (multiples of LOAD_ZONE_SAMPLES), so a run gives the same forces however it is cut into
-        blocks."""
-        k0, n = self.sample_index, len(speed)
-        speeds = speed[:, None] * self.drive.ratios[None, :]
-        pos = 0
-        while pos < n:
-            interval = (k0 + pos) // LOAD_ZONE_SAMPLES
-            end = min(n, (interval + 1) * LOAD_ZONE_SAMPLES - k0)
-            if interval != self._load_interval:     # this interval's first sample: blocks are consecutive
-                self._load_interval = interval
-                load = float(self._torque_at(interval * LOAD_ZONE_SAMPLES, 1)[0] * direction[pos])
-                if load != self._load_key:
-                    loads = self.bearing_loads.load(load)
-                    for source in (self.bearing_emission, self.bearing_defects):
-                        if source is not None:
-                            source.set_loads(loads)
-                    self._load_key = load
-            if self.bearing_emission is not None:       # the emitting bearings are the first (all, in rig order)
-                self.bearing_emission.step(phi[pos:end], speeds[pos:end], out[pos:end, :2 * len(self._emitting)])
-            else:
-                out[pos:end] = 0.0
-            if self.bearing_defects is not None:
-                at = [self._defect_bearings.index(b) for b in self.bearing_defects.bearings]
-                cols = np.ravel(np.column_stack([2 * np.array(at), 2 * np.array(at) + 1]))
-                out[pos:end, cols] += self.bearing_defects.step(phi[pos:end], speeds[pos:end]).reshape(end - pos, -1)
-            pos = end
 
     def _steady_start(self, speed: float, accel: float, phi: np.ndarray, direction: float, cols: np.ndarray,
                       torque: float) -> tuple:
