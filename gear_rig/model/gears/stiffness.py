@@ -211,14 +211,14 @@ def _merge(intervals: list[tuple[float, float]]) -> list[tuple[float, float]]:
     return out
 
 
-def _excluded(t1: Tooth, t2: Tooth, z: float, eps: float) -> list[tuple[float, float]]:
+def _excluded(losses_1: tuple, losses_2: tuple, z: float, eps: float) -> list[tuple[float, float]]:
     """The merged path intervals (u) that the teeth's contact losses take out of the contact line at face position z."""
     excluded = []
-    for loss in t1.contact_loss:
+    for loss in losses_1:
         iv = loss.profile_interval(z)
         if iv is not None:
             excluded.append((iv[0] * eps, iv[1] * eps))
-    for loss in t2.contact_loss:
+    for loss in losses_2:
         iv = loss.profile_interval(z)
         if iv is not None:
             excluded.append(((1.0 - iv[1]) * eps, (1.0 - iv[0]) * eps))
@@ -228,19 +228,28 @@ def _excluded(t1: Tooth, t2: Tooth, z: float, eps: float) -> list[tuple[float, f
 def _strips(pair: PairGeometry, t1: Tooth, t2: Tooth, n_slices: int):
     """Per strip: (cracked_1, cracked_2, excluded path intervals in u as (from, to, weight)): the contact losses at
     SUBLINES lines across the strip, each of weight 1 / SUBLINES (identical lines merged into one interval)."""
-    eps = pair.transverse_contact_ratio
-    zeta = (np.arange(n_slices) + 0.5) / n_slices
     c1, c2 = t1.effective_crack, t2.effective_crack
+    return _strips_of(pair.transverse_contact_ratio, t1.contact_loss, t2.contact_loss,
+                      None if c1 is None else c1.width_fraction, None if c2 is None else c2.width_fraction, n_slices)
+
+
+@lru_cache(maxsize=4096)
+def _strips_of(eps: float, losses_1: tuple, losses_2: tuple, crack_width_1: float | None,
+               crack_width_2: float | None, n_slices: int):
+    """`_strips` of what it depends on (a pure function of frozen values, so one tooth's damage met by every tooth
+    of the mating gear is resolved once; zeta read-only)."""
+    zeta = (np.arange(n_slices) + 0.5) / n_slices
+    zeta.flags.writeable = False
     out = []
     for j, z in enumerate(zeta):
         weighted: dict[tuple[float, float], float] = {}
-        if t1.contact_loss or t2.contact_loss:
+        if losses_1 or losses_2:
             for m in range(SUBLINES):
-                for iv in _excluded(t1, t2, (j + (m + 0.5) / SUBLINES) / n_slices, eps):
+                for iv in _excluded(losses_1, losses_2, (j + (m + 0.5) / SUBLINES) / n_slices, eps):
                     weighted[iv] = weighted.get(iv, 0.0) + 1.0 / SUBLINES
-        out.append((c1 is not None and z < c1.width_fraction, c2 is not None and z < c2.width_fraction,
-                    [(lo, hi, w) for (lo, hi), w in weighted.items()]))
-    return zeta, out
+        out.append((crack_width_1 is not None and z < crack_width_1, crack_width_2 is not None and z < crack_width_2,
+                    tuple((lo, hi, w) for (lo, hi), w in weighted.items())))
+    return zeta, tuple(out)
 
 
 def _strip_stiffness(pair, s, t1, t2, n_slices, material, bores, n_quad, coupling_m=None):
@@ -256,36 +265,51 @@ def _strip_stiffness(pair, s, t1, t2, n_slices, material, bores, n_quad, couplin
     u_mid = np.zeros((s.size, n_slices))
     carried = np.ones((s.size, n_slices))      # the stiffness-weighted share of each strip that keeps its contact
     kprime = np.zeros((s.size, n_slices))      # k' at the strip's middle (for the coupling)
-    lossy = False
-    tables = {}
-    for j, (cr1, cr2, excluded) in enumerate(strips):
-        key = (cr1, cr2)
-        if key not in tables:
-            tables[key] = _pair_table(pair, t1.effective_crack if cr1 else None, t2.effective_crack if cr2 else None,
-                                      material, bores, TABLE_NODES, n_quad)
-        spline, integral = tables[key]
-        if shift == 0.0:
-            inside = (s >= 0.0) & (s < eps)
-            uc = np.clip(s, 0.0, eps)
-            k[:, j] = np.where(inside, dw * spline(uc), 0.0)
-            u_mid[:, j] = uc
+    groups: dict[tuple[bool, bool], list[int]] = {}     # the strips of each (cracked_1, cracked_2), one table each
+    for j, (cr1, cr2, _) in enumerate(strips):
+        groups.setdefault((cr1, cr2), []).append(j)
+    tables = {key: _pair_table(pair, t1.effective_crack if key[0] else None, t2.effective_crack if key[1] else None,
+                               material, bores, TABLE_NODES, n_quad) for key in groups}
+    lossy = any(excluded for _, _, excluded in strips)
+    if shift == 0.0:
+        inside = (s >= 0.0) & (s < eps)
+        uc = np.clip(s, 0.0, eps)
+        for key, cols in groups.items():
+            value = tables[key][0](uc)
+            k[:, cols] = np.where(inside, dw * value, 0.0)[:, None]
+            kprime[:, cols] = value[:, None]
+        u_mid[:] = uc[:, None]
+        for j, (_, _, excluded) in enumerate(strips):
             for lo, hi, w in excluded:
                 carried[:, j] -= w * ((s >= lo) & (s < hi))
-        else:
-            lo = np.clip(s - (j + 1) * dw * shift, 0.0, eps)
-            hi = np.clip(s - j * dw * shift, 0.0, eps)
-            area = integral(hi) - integral(lo)
-            lost = np.zeros_like(area)
-            for elo, ehi, w in excluded:
-                a, c = np.maximum(lo, elo), np.minimum(hi, ehi)
-                lost = lost + w * np.where(c > a, integral(c) - integral(a), 0.0)
-            on = hi - lo > 1e-12 * eps
-            k[:, j] = np.where(on, area / shift, 0.0)
-            if excluded:
-                carried[:, j] = np.where(on & (area > 0), 1.0 - lost / np.where(area > 0, area, 1.0), 1.0)
-            u_mid[:, j] = 0.5 * (lo + hi)
-        lossy = lossy or bool(excluded)
-        kprime[:, j] = spline(u_mid[:, j])
+    else:
+        # every strip at once, one evaluation of each table per group of strips (the arithmetic of a strip is the
+        # same as strip by strip: the same operations on the same numbers, in the same order)
+        steps = np.arange(n_slices + 1) * dw * shift
+        lo = np.clip(s[:, None] - steps[None, 1:], 0.0, eps)
+        hi = np.clip(s[:, None] - steps[None, :-1], 0.0, eps)
+        area = np.empty_like(lo)
+        lost = np.zeros_like(lo)
+        u_mid[:] = 0.5 * (lo + hi)
+        for key, cols in groups.items():
+            spline, integral = tables[key]
+            area[:, cols] = integral(hi[:, cols]) - integral(lo[:, cols])
+            kprime[:, cols] = spline(u_mid[:, cols])
+            # the excluded intervals of these strips, rank by rank (a strip's losses add up in their own order)
+            for rank in range(max(len(strips[j][2]) for j in cols)):
+                js = [j for j in cols if len(strips[j][2]) > rank]
+                if not js:
+                    continue
+                elo = np.array([strips[j][2][rank][0] for j in js])
+                ehi = np.array([strips[j][2][rank][1] for j in js])
+                w = np.array([strips[j][2][rank][2] for j in js])
+                a, c = np.maximum(lo[:, js], elo), np.minimum(hi[:, js], ehi)
+                lost[:, js] = lost[:, js] + w * np.where(c > a, integral(c) - integral(a), 0.0)
+        on = hi - lo > 1e-12 * eps
+        k[:] = np.where(on, area / shift, 0.0)
+        has = np.array([bool(excluded) for _, _, excluded in strips])
+        share = np.where(on & (area > 0), 1.0 - lost / np.where(area > 0, area, 1.0), 1.0)
+        carried[:, has] = share[:, has]
     if lossy:
         carried = np.clip(carried, 0.0, 1.0)
         length = coupling_length_m(pair) if coupling_m is None else float(coupling_m)
