@@ -10,7 +10,10 @@ callback; their tooth tables built off the loop thread, in a worker process; swa
 * ``LiveFaults``: between the callback and the loop. An accepted set whose engine rebuilds tooth-pair tables has
   them built by ``TableWorker`` (a process of its own: a worker thread would share the GIL with the loop, which
   measured p99 block times of 171 ms instead of 27 ms while 60 defects' tables were built); the loop polls once
-  per block and applies the newest set whose tables are ready. A set superseded while it waits is never built.
+  per block and applies the newest set whose tables are ready. A set superseded while it waits is never built;
+  a set whose tables are being built when a newer one arrives is applied as soon as they are ready, and the newer
+  one is built next (so sets sent faster than their tables build never starve the rig: it takes each built state
+  in turn, and ``fault_state`` says which from which sample). A reset (``rebind``) discards what is being built.
 
 Everything here but ``LiveFaults.poll`` runs on the executor thread; ``poll`` and ``apply`` on the loop thread.
 """
@@ -83,17 +86,20 @@ class LiveFaults:
         self._checked: dict[str, object] = {}  # text -> resolved faults, between the two callbacks
         self._wanted: tuple[int, object] | None = None   # newest accepted set not yet sent to the worker
         self._building: int | None = None                # token of the set the worker builds
+        self._building_epoch = 0
         self._ready: Prepared | None = None
         self._token = 0
+        self._epoch = 0      # incremented by a reset: tables built for the engine before it are discarded
         self._worker = None
-        self.superseded = 0  # accepted sets replaced by a newer one before they were applied
+        self.superseded = 0  # accepted sets replaced by a newer one before they were applied (never applied)
 
     def rebind(self, engine) -> None:
         """A new engine (a reset): forget every set on its way (the parameter's value is applied anew)."""
         with self._lock:
             self._engine = engine
             self._wanted = self._ready = None
-            self._token += 1  # a set being built is discarded when it arrives
+            self._token += 1
+            self._epoch += 1  # a set being built is discarded when it arrives
 
     @property
     def needs_tables(self) -> bool:
@@ -117,12 +123,12 @@ class LiveFaults:
             faults = validate(engine_api, text, model)
         with self._lock:
             self._token += 1
-            if self._wanted is not None or self._building is not None or self._ready is not None:
-                self.superseded += 1
-            self._ready = None
             if self.needs_tables:
+                # a set waiting for the worker is replaced (never built); one being built or built is still applied
+                self.superseded += self._wanted is not None
                 self._wanted = (self._token, faults)
             else:
+                self.superseded += self._ready is not None
                 self._wanted, self._ready = None, Prepared(faults)
 
     @property
@@ -147,7 +153,8 @@ class LiveFaults:
             if result is not None:
                 token, tables, problem = result
                 with self._lock:
-                    current = token == self._token
+                    # this engine's set (no reset since it was sent), whether or not a newer one waits
+                    current = token == self._building and self._building_epoch == self._epoch
                     self._building = None
                     if current and problem is None:
                         self._ready = Prepared(self._built_faults, tables)
@@ -160,7 +167,7 @@ class LiveFaults:
         with self._lock:
             wanted = self._wanted if self._building is None else None
             if wanted is not None:
-                self._wanted, self._building = None, wanted[0]
+                self._wanted, self._building, self._building_epoch = None, wanted[0], self._epoch
         if wanted is None:
             return
         if self._worker is None:
