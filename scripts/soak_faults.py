@@ -172,7 +172,7 @@ def main(argv=None) -> int:
     parser.add_argument("--period", type=float, default=10.0, help="seconds between fault sets")
     parser.add_argument("--entries", type=int, default=256)
     parser.add_argument("--rate", type=float, default=25_000.0, help="sample rate (Hz)")
-    parser.add_argument("--rig", default="", help="rig YAML (default: the installed three-shaft rig)")
+    parser.add_argument("--rig", default="", help="rig YAML (default: the node's, the CM gearbox)")
     parser.add_argument("--baseline", type=float, default=20.0, help="seconds left alone first")
     parser.add_argument("--sweep", action="store_true", help="one set of each size of --sizes instead")
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 2, 4, 8, 16, 32, 64, 128, 153, 187])
