@@ -394,12 +394,12 @@ def test_ctrl_c_stops_the_dataset_command_with_one_line_and_keeps_the_finished_r
             assert time.monotonic() < end and proc.poll() is None, "no run finished within 120 s"
             time.sleep(0.05)
         os.killpg(proc.pid, signal.SIGINT)      # what a terminal's Ctrl-C does: the whole foreground group
-        _stdout, stderr = proc.communicate(timeout=60)
+        stdout, stderr = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait(timeout=10)
-    assert proc.returncode == 130, stderr[-3000:]
+    assert proc.returncode == 130, (stdout[-2000:], stderr[-3000:])
     assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr, stderr[-3000:]
     assert "gear-rig dataset: interrupted; the finished runs" in stderr
     n, problems = verify(out)
