@@ -21,11 +21,12 @@ import json
 import os
 import subprocess
 import sys
-import tarfile
 import tempfile
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO / "scripts"))
+from bench_engine import baseline_tree  # noqa: E402 - the same baseline, unpacked the same way
 
 WORKER = r'''
 import dataclasses, json, math, shutil, sys, time
@@ -86,21 +87,6 @@ tiny = generation(short_spec, short, short_warm, cfg["root"], "short")
 print(json.dumps({"full": full, "short": tiny, "engine_s": engine_seconds(spec, runs[0]),
                   "duration_s": spec.duration_s, "fs": spec.sample_rate_hz, "channels": len(spec.channels or [])}))
 '''
-
-
-def baseline_tree(ref: str, where: Path) -> Path | None:
-    proc = subprocess.run(["git", "-C", str(REPO), "archive", "--format=tar", ref], capture_output=True)
-    if proc.returncode != 0:
-        print(f"baseline {ref!r}: {proc.stderr.decode().strip()}; no baseline", file=sys.stderr)
-        return None
-    out = where / "baseline"
-    out.mkdir()
-    with tempfile.TemporaryFile() as fh:
-        fh.write(proc.stdout)
-        fh.seek(0)
-        with tarfile.open(fileobj=fh) as tar:
-            tar.extractall(out, filter="data")
-    return out
 
 
 def measure(tree: Path, spec: str, runs: int, root: Path) -> dict:
