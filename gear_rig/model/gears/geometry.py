@@ -64,8 +64,48 @@ def _positive(name: str, value: float) -> float:
     return value
 
 
+class HelicalPairBasics:
+    """The transverse quantities of a helical involute pair from its normal module, normal pressure angle, helix
+    angle and face width (ISO 21771 / ISO 1122-1): one definition for the external pair (`PairGeometry`) and the
+    ring-planet pair (gear_rig.model.planetary.geometry.InternalPairGeometry). A subclass provides the fields
+    normal_module_m, normal_pressure_angle_rad, helix_angle_rad, face_width_m and `length_of_path_of_contact_m`."""
+
+    @property
+    def transverse_module_m(self) -> float:
+        return self.normal_module_m / math.cos(self.helix_angle_rad)
+
+    @property
+    def transverse_pressure_angle_rad(self) -> float:
+        return math.atan(math.tan(self.normal_pressure_angle_rad) / math.cos(self.helix_angle_rad))
+
+    @property
+    def base_helix_angle_rad(self) -> float:
+        return math.atan(math.tan(self.helix_angle_rad) * math.cos(self.transverse_pressure_angle_rad))
+
+    @property
+    def transverse_base_pitch_m(self) -> float:
+        return math.pi * self.transverse_module_m * math.cos(self.transverse_pressure_angle_rad)
+
+    @property
+    def transverse_contact_ratio(self) -> float:
+        return self.length_of_path_of_contact_m / self.transverse_base_pitch_m
+
+    @property
+    def overlap_ratio(self) -> float:
+        return self.face_width_m * math.sin(self.helix_angle_rad) / (math.pi * self.normal_module_m)
+
+    @property
+    def total_contact_ratio(self) -> float:
+        return self.transverse_contact_ratio + self.overlap_ratio
+
+    @property
+    def slice_shift_per_m(self) -> float:
+        """tan(beta_b) / p_bt: the path shift (base pitches) per metre of face width."""
+        return math.tan(self.base_helix_angle_rad) / self.transverse_base_pitch_m
+
+
 @dataclass(frozen=True)
-class PairGeometry:
+class PairGeometry(HelicalPairBasics):
     """An external involute gear pair, gear 1 driving; see the module docstring for the formulas."""
 
     teeth_1: int
@@ -119,22 +159,7 @@ class PairGeometry:
                 raise ValueError(f"bore_radius_{gear}_m must be in (0, root radius {self.root_radius_m(gear):.6g} m) "
                                  f"or None (cut on its shaft), got {bore!r}")
 
-    # ---------------------------------------------------------------- transverse basics
-    @property
-    def transverse_module_m(self) -> float:
-        return self.normal_module_m / math.cos(self.helix_angle_rad)
-
-    @property
-    def transverse_pressure_angle_rad(self) -> float:
-        return math.atan(math.tan(self.normal_pressure_angle_rad) / math.cos(self.helix_angle_rad))
-
-    @property
-    def base_helix_angle_rad(self) -> float:
-        return math.atan(math.tan(self.helix_angle_rad) * math.cos(self.transverse_pressure_angle_rad))
-
-    @property
-    def transverse_base_pitch_m(self) -> float:
-        return math.pi * self.transverse_module_m * math.cos(self.transverse_pressure_angle_rad)
+    # ---------------------------------------------------------------- teeth and radii
 
     def _teeth(self, gear: int) -> int:
         if gear not in (1, 2):
@@ -249,22 +274,6 @@ class PairGeometry:
         """g_alpha = T1E - T1A."""
         return self._tip_roll_length_m(1) + self._tip_roll_length_m(2) - self._line_of_action_m
 
-    @property
-    def transverse_contact_ratio(self) -> float:
-        return self.length_of_path_of_contact_m / self.transverse_base_pitch_m
-
-    @property
-    def overlap_ratio(self) -> float:
-        return self.face_width_m * math.sin(self.helix_angle_rad) / (math.pi * self.normal_module_m)
-
-    @property
-    def total_contact_ratio(self) -> float:
-        return self.transverse_contact_ratio + self.overlap_ratio
-
-    @property
-    def slice_shift_per_m(self) -> float:
-        """tan(beta_b) / p_bt: the path shift (base pitches) per metre of face width."""
-        return math.tan(self.base_helix_angle_rad) / self.transverse_base_pitch_m
 
     # ---------------------------------------------------------------- path position -> each gear
     def roll_length_m(self, gear: int, s):

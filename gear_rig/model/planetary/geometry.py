@@ -39,14 +39,15 @@ import math
 from dataclasses import dataclass
 from functools import cached_property
 
-from gear_rig.model.gears.geometry import PairGeometry
+from gear_rig.model.gears.geometry import HelicalPairBasics, PairGeometry
 from gear_rig.model.gears.iso6336 import ISO6336_C, ISO6336_C_M, ISO6336_E_STEEL_PA
 from gear_rig.model.gears.tooth_compliance import Material
 
 
 @dataclass(frozen=True)
-class InternalPairGeometry:
-    """A standard external (planet, gear 1) and internal (ring, gear 2) involute pair; see the module docstring."""
+class InternalPairGeometry(HelicalPairBasics):
+    """A standard external (planet, gear 1) and internal (ring, gear 2) involute pair; see the module docstring. The
+    transverse module, pressure angle, base helix angle, base pitch and contact ratios are `HelicalPairBasics`'."""
 
     teeth_1: int
     teeth_2: int
@@ -77,18 +78,6 @@ class InternalPairGeometry:
                              f"{self.root_radius_m(2):.5g} m)")
         if self.transverse_contact_ratio < 1.0:
             raise ValueError(f"ring-planet transverse contact ratio {self.transverse_contact_ratio:.4f} < 1")
-
-    @property
-    def transverse_module_m(self) -> float:
-        return self.normal_module_m / math.cos(self.helix_angle_rad)
-
-    @property
-    def transverse_pressure_angle_rad(self) -> float:
-        return math.atan(math.tan(self.normal_pressure_angle_rad) / math.cos(self.helix_angle_rad))
-
-    @property
-    def transverse_base_pitch_m(self) -> float:
-        return math.pi * self.transverse_module_m * math.cos(self.transverse_pressure_angle_rad)
 
     def _teeth(self, gear: int) -> int:
         if gear not in (1, 2):
@@ -138,14 +127,6 @@ class InternalPairGeometry:
     @property
     def length_of_path_of_contact_m(self) -> float:
         return self._tip_roll_m(1) - self._tip_roll_m(2) + self.line_of_action_m
-
-    @property
-    def transverse_contact_ratio(self) -> float:
-        return self.length_of_path_of_contact_m / self.transverse_base_pitch_m
-
-    @property
-    def overlap_ratio(self) -> float:
-        return self.face_width_m * math.sin(self.helix_angle_rad) / (math.pi * self.normal_module_m)
 
     @property
     def pitch_point_from_t1_m(self) -> float:

@@ -25,7 +25,6 @@ the cracked strips' tooth compliance ('tip' limiting line), a `ContactLoss` remo
 
 from __future__ import annotations
 
-import math
 from functools import lru_cache
 
 import numpy as np
@@ -57,15 +56,6 @@ def roll_lengths_m(pair: InternalPairGeometry, u) -> tuple[np.ndarray, np.ndarra
     """(L_1 planet, L_2 ring) at internal path positions u (base pitches from A)."""
     l1 = pair.start_of_contact_from_t1_m + np.asarray(u, dtype=float) * pair.transverse_base_pitch_m
     return l1, l1 + pair.line_of_action_m
-
-
-def base_helix_angle_rad(pair: InternalPairGeometry) -> float:
-    return math.atan(math.tan(pair.helix_angle_rad) * math.cos(pair.transverse_pressure_angle_rad))
-
-
-def slice_shift_per_m(pair: InternalPairGeometry) -> float:
-    """tan(beta_b) / p_bt: the path shift (base pitches) per metre of face width."""
-    return math.tan(base_helix_angle_rad(pair)) / pair.transverse_base_pitch_m
 
 
 def total_contact_ratio(pair: InternalPairGeometry) -> float:
@@ -142,7 +132,7 @@ def internal_pair_tables(pair: InternalPairGeometry, s_grid, planet: Tooth | Non
     eps = pair.transverse_contact_ratio
     b = pair.face_width_m
     dw = b / n_slices
-    shift = slice_shift_per_m(pair)
+    shift = pair.slice_shift_per_m
     zeta = (np.arange(n_slices) + 0.5) / n_slices
     k_strip = np.zeros((s.size, n_slices))
     u_mid = np.zeros((s.size, n_slices))
