@@ -310,3 +310,23 @@ def test_spec_copy_of_example_is_valid_and_has_the_issue_s_shape():
     assert len(runs) == 2 * 2 * (1 + 3 * 3) * 3 * 2
     assert {r.fault_kind for r in runs} == {"healthy", "tooth_crack", "tooth_chip", "bearing_stiffness_loss"}
     assert copy.deepcopy(runs[0]) == runs[0]
+
+
+def test_an_interrupt_flag_stops_the_fleet_at_the_next_finished_run(client, tmp_path):
+    """The command's SIGINT handler sets generate.INTERRUPTED besides raising: the fleet loop stops on it at the next
+    finished run, so a Ctrl-C whose KeyboardInterrupt is lost on its way still stops the fleet; a rerun resumes."""
+    from gear_rig.dataset import generate as generate_module
+    spec = parse_spec(with_design(instances=4), "flag.yaml")
+    generate_module.INTERRUPTED.set()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            generate(spec, tmp_path / "out", client, progress=False)
+    finally:
+        generate_module.INTERRUPTED.clear()
+    written = list((tmp_path / "out" / "runs").glob("*.json"))    # those the workers finished before it stopped
+    assert len(written) < expected_runs(spec)
+    end = time.monotonic() + 60             # the runs in flight finish on the workers (the command kills them)
+    while any(client.processing().values()) and time.monotonic() < end:
+        time.sleep(0.05)
+    summary = generate(spec, tmp_path / "out", client, progress=False)   # a rerun resumes and finishes
+    assert summary.done + summary.skipped == expected_runs(spec) and not summary.failed

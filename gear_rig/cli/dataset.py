@@ -7,7 +7,9 @@ worker process per core) or, with --scheduler tcp://host:8786, to an existing Da
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from gear_rig.cli.common import positive_int
@@ -50,6 +52,18 @@ def register(sub) -> None:
 
 def run_dataset(args) -> int:
     """The command; Ctrl-C stops it with one line (exit 130): finished runs are kept, a rerun resumes."""
+    from gear_rig.dataset.generate import INTERRUPTED
+
+    def on_sigint(signum, frame):
+        INTERRUPTED.set()          # the fleet loop checks it too (gear_rig/dataset/generate.py)
+        raise KeyboardInterrupt
+
+    INTERRUPTED.clear()
+    # only where Ctrl-C would interrupt anyway (the main thread, Python's own handler; not a SIGINT ignored by the
+    # shell that started this in the background)
+    main = (threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is signal.default_int_handler)
+    previous = signal.signal(signal.SIGINT, on_sigint) if main else None
     try:
         return _run_dataset(args)
     except KeyboardInterrupt:
@@ -57,6 +71,9 @@ def run_dataset(args) -> int:
                  else "")
         print(f"gear-rig dataset: interrupted{where}", file=sys.stderr)
         return 130
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)
 
 
 def _run_dataset(args) -> int:

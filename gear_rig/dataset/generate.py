@@ -11,6 +11,7 @@ from __future__ import annotations
 import itertools
 import json
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,6 +22,10 @@ from gear_rig.model.schema import one_line
 from gear_rig.recording.diskspace import DEFAULT_MIN_FREE_BYTES
 
 IN_FLIGHT_PER_WORKER = 4
+# Set by `gear-rig dataset`'s SIGINT handler (gear_rig/cli/dataset.py). The fleet loop also checks it at every finished
+# run, so a Ctrl-C whose KeyboardInterrupt is lost on its way (one test saw a fleet run to its end, exit 0, under load)
+# still stops the fleet at the next finished run.
+INTERRUPTED = threading.Event()
 MIN_IN_FLIGHT = 16
 
 
@@ -94,6 +99,8 @@ def _run_all(client, todo, out_dir: Path, summary: Summary, bar, min_free_bytes:
 
     queue = as_completed([submit(r) for r in itertools.islice(pending, window)])
     for future in queue:
+        if INTERRUPTED.is_set():
+            raise KeyboardInterrupt
         run = by_key.pop(future.key)
         try:
             result = future.result()
